@@ -1,0 +1,1 @@
+"""Data package: body models (``*.yaml``) and built-in scenarios (``scenarios/``)."""

@@ -1,0 +1,174 @@
+# gaitzmp body model: planar 13-DOF human linkage (paper Figure 3, Table 1).
+#
+# Every length and position below is a fraction of body height H, every mass a
+# fraction of body mass m; the code scales them to the scenario's m and H and
+# reads nothing about the body from anywhere else.
+#
+# Frame: x forward, y up (ground normal).  Each segment has a *neutral frame*:
+# the frame it has when every angle is zero (standing upright, arms hanging,
+# feet flat).  Point coordinates are given in that frame, relative to the
+# segment's origin (the joint that attaches it to its parent).  A segment's
+# absolute angle is its parent's absolute angle plus its own joint angle
+# (positive counter-clockwise: a hanging segment swings its distal end forward).
+#
+# Sources
+#   mass fractions: the paper's Table 1 (Winter 1979).
+#   lengths and centre-of-mass fractions: Winter, D. A., Biomechanics and Motor
+#     Control of Human Movement, 4th ed. (2009), Table 4.1 / Figure 4.1.
+#   foot: ankle height 0.039 H above the sole, foot length 0.152 H (Winter);
+#     heel 0.2 x foot length behind the ankle, toe 0.8 x foot length ahead
+#     (our modelling choice, SPEC section 2).
+#   joint ranges: normal active range of motion, American Academy of
+#     Orthopaedic Surgeons (Greene & Heckman, The Clinical Measurement of Joint
+#     Motion, 1994), converted to this model's sign conventions.
+
+name: human13
+defaults:
+  mass: 80.0       # kg
+  height: 1.75     # m
+
+# Generalized coordinates in SPEC order.  limits: [lower, upper] in rad (m for
+# the pelvis translations); null = unbounded on that side.
+coordinates:
+  - {name: pelvis_x,   kind: slide_x, limits: [null, null]}
+  - {name: pelvis_y,   kind: slide_y, limits: [0.0, null]}
+  # hip: flexion +120 deg (2.09), extension -30 deg (-0.52)
+  - {name: r_hip,      kind: hinge,   limits: [-0.52, 2.09]}
+  # knee: flexion is negative here (shank swings back); 135 deg flexion
+  - {name: r_knee,     kind: hinge,   limits: [-2.36, 0.0]}
+  # ankle: dorsiflexion +20 deg (0.35), plantarflexion -50 deg (-0.87)
+  - {name: r_ankle,    kind: hinge,   limits: [-0.87, 0.35]}
+  - {name: l_hip,      kind: hinge,   limits: [-0.52, 2.09]}
+  - {name: l_knee,     kind: hinge,   limits: [-2.36, 0.0]}
+  - {name: l_ankle,    kind: hinge,   limits: [-0.87, 0.35]}
+  # trunk, absolute from the vertical: forward bend (negative) to 90 deg for
+  # reaching the ground, backward extension (positive) 30 deg (lumbar 25-30 deg)
+  - {name: trunk,      kind: hinge,   limits: [-1.57, 0.52]}
+  # shoulder: flexion +180 deg (3.14), extension -60 deg (-1.05)
+  - {name: r_shoulder, kind: hinge,   limits: [-1.05, 3.14]}
+  # elbow: flexion +150 deg (2.62), no hyperextension
+  - {name: r_elbow,    kind: hinge,   limits: [0.0, 2.62]}
+  - {name: l_shoulder, kind: hinge,   limits: [-1.05, 3.14]}
+  - {name: l_elbow,    kind: hinge,   limits: [0.0, 2.62]}
+
+# The floating base is the trunk; its origin is the hip joint centre (`hip`),
+# placed at (pelvis_x, pelvis_y) and rotated by `trunk`.  Children follow.
+#
+# Per segment: parent (null for the base), joint (the coordinate rotating it),
+# origin (named point where it attaches; for the base: hip), mass_fraction,
+# points (named points in the neutral frame, x H), and com (x H) or
+# com_fraction (fraction of the way from the origin to the point named in
+# `distal`).
+segments:
+  - name: trunk              # trunk + head + neck; hip -> shoulder 0.288 H up
+    parent: null
+    joint: trunk
+    origin: hip
+    mass_fraction: 0.578
+    points: {shoulder: [0.0, 0.288]}
+    distal: shoulder
+    com_fraction: 0.626
+
+  - name: r_thigh            # hip -> knee 0.245 H
+    parent: trunk
+    joint: r_hip
+    origin: hip
+    mass_fraction: 0.100
+    points: {r_knee: [0.0, -0.245]}
+    distal: r_knee
+    com_fraction: 0.433
+  - name: r_shank            # knee -> ankle 0.246 H
+    parent: r_thigh
+    joint: r_knee
+    origin: r_knee
+    mass_fraction: 0.0465
+    points: {r_ankle: [0.0, -0.246]}
+    distal: r_ankle
+    com_fraction: 0.433
+  - name: r_foot             # heel 0.2 x 0.152 H behind, toe 0.8 x 0.152 H ahead, 0.039 H below
+    parent: r_shank
+    joint: r_ankle
+    origin: r_ankle
+    mass_fraction: 0.0145
+    points: {r_heel: [-0.0304, -0.039], r_toe: [0.1216, -0.039]}
+    distal: r_toe
+    com_fraction: 0.5        # midpoint ankle - toe
+
+  - name: l_thigh
+    parent: trunk
+    joint: l_hip
+    origin: hip
+    mass_fraction: 0.100
+    points: {l_knee: [0.0, -0.245]}
+    distal: l_knee
+    com_fraction: 0.433
+  - name: l_shank
+    parent: l_thigh
+    joint: l_knee
+    origin: l_knee
+    mass_fraction: 0.0465
+    points: {l_ankle: [0.0, -0.246]}
+    distal: l_ankle
+    com_fraction: 0.433
+  - name: l_foot
+    parent: l_shank
+    joint: l_ankle
+    origin: l_ankle
+    mass_fraction: 0.0145
+    points: {l_heel: [-0.0304, -0.039], l_toe: [0.1216, -0.039]}
+    distal: l_toe
+    com_fraction: 0.5
+
+  - name: r_upper_arm        # shoulder -> elbow 0.186 H, hanging along the trunk
+    parent: trunk
+    joint: r_shoulder
+    origin: shoulder
+    mass_fraction: 0.028
+    points: {r_elbow: [0.0, -0.186]}
+    distal: r_elbow
+    com_fraction: 0.436
+  - name: r_forearm          # forearm + hand: elbow -> grip centre 0.146 H + 0.054 H
+    parent: r_upper_arm
+    joint: r_elbow
+    origin: r_elbow
+    mass_fraction: 0.022
+    points: {r_hand: [0.0, -0.200]}
+    com: [0.0, -0.099572]    # 0.682 x 0.146 H from the elbow
+  - name: l_upper_arm
+    parent: trunk
+    joint: l_shoulder
+    origin: shoulder
+    mass_fraction: 0.028
+    points: {l_elbow: [0.0, -0.186]}
+    distal: l_elbow
+    com_fraction: 0.436
+  - name: l_forearm
+    parent: l_upper_arm
+    joint: l_elbow
+    origin: l_elbow
+    mass_fraction: 0.022
+    points: {l_hand: [0.0, -0.200]}
+    com: [0.0, -0.099572]
+
+# The ground-contact points of the stepping pattern (paper: LH, LT, RH, RT).
+foot_points: {LH: l_heel, LT: l_toe, RH: r_heel, RT: r_toe}
+
+# MuJoCo model settings (validate/mjcf.py).  The paper's masses are points
+# with no rotational inertia; MuJoCo needs inertia > 0, so each body gets this
+# tiny diagonal inertia (kg m^2), small enough that MuJoCo's dynamics match the
+# point-mass dynamics to ~1e-9 m in the ZMP.
+# Contact: a sphere of contact_radius centred on each foot point, the floor
+# plane contact_radius below y = 0, so that a foot point touches the ground
+# exactly when its y is 0, whatever the foot's angle.  Contact parameters are
+# near-rigid at these time steps (penetration about 0.2 um, SPEC section 8).
+# Servos: MuJoCo position servos on the ten actuated joints for the replay's
+# PD feedback (implicitfast integrator), gains in N m/rad and N m s/rad.
+mujoco:
+  point_inertia: 1.0e-9      # kg m^2
+  contact_radius: 0.005      # m
+  contact_solref: [0.002, 1.0]
+  contact_solimp: [0.99, 0.999, 0.0005, 0.5, 2.0]
+  segment_radius: 0.02       # m, drawn capsules (collide with the floor only: a fall)
+  timestep: 0.0005           # s
+  servo_kp: 2000.0           # N m/rad
+  servo_kv: 100.0            # N m s/rad

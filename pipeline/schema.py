@@ -1,0 +1,117 @@
+"""Strict readers for YAML documents: every bad value becomes one InputError line."""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pipeline.errors import InputError
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a YAML file with safe loading; unreadable or malformed -> InputError."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(str(path), "", f"cannot read file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise InputError(str(path), "", "expected a UTF-8 text file") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "syntax error"
+        raise InputError(str(path), "", f"invalid YAML{where}: {problem}") from None
+
+
+class Reader:
+    """Typed access to one YAML document, with field paths for error messages."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, field: str, message: str) -> InputError:
+        return InputError(self.source, field, message)
+
+    def mapping(self, value: Any, field: str, allowed: set[str], required: set[str] = frozenset()) -> dict:
+        """Check ``value`` is a mapping with only ``allowed`` keys and all ``required`` ones."""
+        if not isinstance(value, dict):
+            raise self.fail(field or "(document)", f"expected a mapping, got {describe(value)}")
+        for key in value:
+            if not isinstance(key, str) or key not in allowed:
+                near = difflib.get_close_matches(str(key), sorted(allowed), n=1)
+                hint = f" (did you mean '{near[0]}'?)" if near else ""
+                choices = ", ".join(sorted(allowed))
+                raise self.fail(join(field, str(key)), f"unknown key{hint}; expected one of: {choices}")
+        for key in sorted(required):
+            if key not in value:
+                raise self.fail(join(field, key), "missing required key")
+        return value
+
+    def number(self, value: Any, field: str, low: float | None = None, high: float | None = None,
+               *, low_open: bool = False) -> float:
+        """A finite real number in [low, high] (``(low, high]`` when ``low_open``)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(field, f"expected a number, got {describe(value)}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.fail(field, f"expected a finite number, got {value!r}")
+        if low is not None and (x < low or (low_open and x <= low)):
+            op = ">" if low_open else ">="
+            raise self.fail(field, f"expected a number {op} {low:g}, got {x:g}")
+        if high is not None and x > high:
+            raise self.fail(field, f"expected a number <= {high:g}, got {x:g}")
+        return x
+
+    def optional_number(self, value: Any, field: str, **bounds: Any) -> float | None:
+        return None if value is None else self.number(value, field, **bounds)
+
+    def integer(self, value: Any, field: str, low: int | None = None, high: int | None = None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(field, f"expected an integer, got {describe(value)}")
+        if low is not None and value < low:
+            raise self.fail(field, f"expected an integer >= {low}, got {value}")
+        if high is not None and value > high:
+            raise self.fail(field, f"expected an integer <= {high}, got {value}")
+        return value
+
+    def string(self, value: Any, field: str, choices: list[str] | None = None) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(field, f"expected a non-empty string, got {describe(value)}")
+        if choices is not None and value not in choices:
+            near = difflib.get_close_matches(value, choices, n=1)
+            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            raise self.fail(field, f"unknown value '{value}'{hint}; expected one of: {', '.join(choices)}")
+        return value
+
+    def sequence(self, value: Any, field: str, length: int | None = None, min_length: int = 0) -> list:
+        if not isinstance(value, list):
+            raise self.fail(field, f"expected a list, got {describe(value)}")
+        if length is not None and len(value) != length:
+            raise self.fail(field, f"expected a list of {length} items, got {len(value)}")
+        if len(value) < min_length:
+            raise self.fail(field, f"expected at least {min_length} items, got {len(value)}")
+        return value
+
+    def vector2(self, value: Any, field: str) -> tuple[float, float]:
+        items = self.sequence(value, field, length=2)
+        return (self.number(items[0], f"{field}[0]"), self.number(items[1], f"{field}[1]"))
+
+
+def join(field: str, key: str) -> str:
+    return f"{field}.{key}" if field else key
+
+
+def describe(value: Any) -> str:
+    """Short description of a YAML value for error messages."""
+    if value is None:
+        return "nothing (null)"
+    text = repr(value)
+    if len(text) > 40:
+        text = text[:37] + "..."
+    return f"{type(value).__name__} {text}"
