@@ -1,0 +1,55 @@
+"""Check analytical Jacobians against central finite differences (tests and ``--check-gradients``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class JacobianCheck:
+    """Outcome of ``check_jacobian``.
+
+    ``rel_error`` is ``max |J_analytic - J_fd| / max(max |J_fd|, floor)``;
+    ``worst`` is the (row, column) of the largest difference.
+    """
+
+    name: str
+    rel_error: float
+    abs_error: float
+    worst: tuple[int, int]
+    passed: bool
+
+    def __str__(self) -> str:
+        verdict = "ok" if self.passed else "WRONG"
+        return (f"{self.name}: relative error {self.rel_error:.2e} (abs {self.abs_error:.2e} "
+                f"at row {self.worst[0]}, column {self.worst[1]}) {verdict}")
+
+
+def finite_difference_jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
+                               step: float = 1e-6) -> np.ndarray:
+    """Central-difference Jacobian of ``fun`` (R^n -> R^m flattened) at ``x``, shape (m, n)."""
+    x = np.asarray(x, float)
+    f0 = np.ravel(fun(x))
+    jac = np.empty((f0.size, x.size))
+    for j in range(x.size):
+        h = step * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        jac[:, j] = (np.ravel(fun(xp)) - np.ravel(fun(xm))) / (2.0 * h)
+    return jac
+
+
+def check_jacobian(name: str, fun: Callable, jac: Callable, x: np.ndarray, rtol: float = 1e-6,
+                   step: float = 1e-6, floor: float = 1e-8) -> JacobianCheck:
+    """Compare ``jac(x)`` (shape (m, n)) with central differences of ``fun`` at ``x``."""
+    fd = finite_difference_jacobian(fun, x, step)
+    an = np.asarray(jac(np.asarray(x, float)), float).reshape(fd.shape)
+    diff = np.abs(an - fd)
+    k = int(np.argmax(diff))
+    abs_err = float(diff.flat[k]) if diff.size else 0.0
+    rel = abs_err / max(float(np.abs(fd).max()) if fd.size else 0.0, floor)
+    return JacobianCheck(name, rel, abs_err, divmod(k, fd.shape[1]) if diff.size else (0, 0), rel <= rtol)

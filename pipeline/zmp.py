@@ -1,0 +1,123 @@
+"""Modified zero moment point with applied forces and moments (paper Eq. 1-7, SPEC section 3).
+
+With point masses ``m_i`` at ``(x_i, y_i)``, gravity ``(g_x, g_y)`` and applied
+forces ``phi_B`` at points ``B`` and moments ``mu_B``, the ground must supply
+
+    F_t = sum_i m_i (xdd_i - g_x) - sum_B phi_Bx                (tangential)
+    F_n = sum_i m_i (ydd_i - g_y) - sum_B phi_By                (normal, Eq. 6 denominator)
+    x_ZMP = [sum_i m_i (x_i (ydd_i - g_y) - y_i (xdd_i - g_x))
+             - sum_B (x_B phi_By - y_B phi_Bx) - sum_B mu_B] / F_n  (Eq. 6)
+
+All quantities are in the ground frame (x along the ground, y its normal).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.kinematics import Kinematics, KinematicsData
+
+STANDARD_GRAVITY = 9.81  # m/s^2
+
+
+def gravity_vector(slope: float, g: float = STANDARD_GRAVITY) -> np.ndarray:
+    """Gravity in the ground frame for a slope of ``slope`` rad climbed in +x [m/s^2], shape (2,)."""
+    return np.array([-g * np.sin(slope), -g * np.cos(slope)])
+
+
+@dataclass(frozen=True)
+class AppliedLoad:
+    """A constant force [N] (ground frame) and moment [N m] applied at a named point."""
+
+    point: str
+    force: tuple[float, float]
+    moment: float = 0.0
+
+
+@dataclass(frozen=True)
+class ZMPData:
+    """ZMP, ground reaction and their derivatives for ``n`` samples.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n,)
+        x_ZMP [m] (Eq. 6).
+    normal, tangential : ndarray, shape (n,)
+        Ground reaction force components F_n, F_t [N] (``-R`` of Eq. 1).
+    dx, dnormal, dtangential : dict of str to ndarray, shape (n, 13)
+        Derivatives w.r.t. ``"q"``, ``"qd"``, ``"qdd"``; empty without derivatives.
+    """
+
+    x: np.ndarray
+    normal: np.ndarray
+    tangential: np.ndarray
+    dx: dict
+    dnormal: dict
+    dtangential: dict
+
+
+class ZMPModel:
+    """Frozen ZMP model: the body's masses, gravity and the applied loads.
+
+    Parameters
+    ----------
+    kinematics : Kinematics
+    gravity : array_like, shape (2,)
+        Gravity vector in the ground frame [m/s^2]; see ``gravity_vector``.
+    loads : sequence of AppliedLoad
+    """
+
+    def __init__(self, kinematics: Kinematics, gravity, loads=()) -> None:
+        self.kin = kinematics
+        self.gravity = np.asarray(gravity, float).reshape(2)
+        self.loads = tuple(loads)
+        self.load_index = np.array([kinematics.index[ld.point] for ld in self.loads], dtype=int)
+        self.load_force = np.array([ld.force for ld in self.loads], float).reshape(-1, 2)
+        self.load_moment = float(sum(ld.moment for ld in self.loads))
+        #: points needed: the masses, then the load points
+        self.points = np.concatenate([kinematics.mass_index, self.load_index])
+
+    def evaluate(self, q, qd, qdd, derivatives: bool = False) -> ZMPData:
+        """ZMP and ground reaction at samples (q, qd, qdd), each shape (n, 13)."""
+        data = self.kin.evaluate(q, qd, qdd, derivatives=derivatives, points=self.points)
+        return self.from_kinematics(data)
+
+    def from_kinematics(self, data: KinematicsData) -> ZMPData:
+        """Same as ``evaluate`` from kinematics computed for ``self.points``."""
+        nm = len(self.kin.mass_index)
+        m = self.kin.masses
+        gx, gy = self.gravity
+        F = self.load_force                                    # (L, 2)
+        x, y = data.pos[:, :nm, 0], data.pos[:, :nm, 1]        # (n, M)
+        ax, ay = data.acc[:, :nm, 0] - gx, data.acc[:, :nm, 1] - gy
+        xb, yb = data.pos[:, nm:, 0], data.pos[:, nm:, 1]      # (n, L)
+        normal = ay @ m - F[:, 1].sum()
+        tangential = ax @ m - F[:, 0].sum()
+        num = (x * ay - y * ax) @ m - (xb @ F[:, 1] - yb @ F[:, 0]) - self.load_moment
+        zmp = num / normal
+        if data.jac is None:
+            return ZMPData(zmp, normal, tangential, {}, {}, {})
+        J, Jv, Jaq, Jaqd = data.jac, data.dvel_dq, data.dacc_dq, data.dacc_dqd
+        del Jv  # velocities enter only through the accelerations
+        Jm, Jb = J[:, :nm], J[:, nm:]                          # (n, M, 2, 13)
+        ein = np.einsum
+        dnormal = {"q": ein("nmk,m->nk", Jaq[:, :nm, 1], m),
+                   "qd": ein("nmk,m->nk", Jaqd[:, :nm, 1], m),
+                   "qdd": ein("nmk,m->nk", Jm[:, :, 1], m)}
+        dtangential = {"q": ein("nmk,m->nk", Jaq[:, :nm, 0], m),
+                       "qd": ein("nmk,m->nk", Jaqd[:, :nm, 0], m),
+                       "qdd": ein("nmk,m->nk", Jm[:, :, 0], m)}
+        mx, my = m * x, m * y                                   # (n, M)
+        dnum_q = (ein("nmk,nm->nk", Jm[:, :, 0], m * ay) + ein("nmk,nm->nk", Jaq[:, :nm, 1], mx)
+                  - ein("nmk,nm->nk", Jm[:, :, 1], m * ax) - ein("nmk,nm->nk", Jaq[:, :nm, 0], my)
+                  - ein("nlk,l->nk", Jb[:, :, 0], F[:, 1]) + ein("nlk,l->nk", Jb[:, :, 1], F[:, 0]))
+        dnum_qd = ein("nmk,nm->nk", Jaqd[:, :nm, 1], mx) - ein("nmk,nm->nk", Jaqd[:, :nm, 0], my)
+        dnum_qdd = ein("nmk,nm->nk", Jm[:, :, 1], mx) - ein("nmk,nm->nk", Jm[:, :, 0], my)
+        inv = (1.0 / normal)[:, None]
+        zc = zmp[:, None]
+        dx = {"q": (dnum_q - zc * dnormal["q"]) * inv,
+              "qd": (dnum_qd - zc * dnormal["qd"]) * inv,
+              "qdd": (dnum_qdd - zc * dnormal["qdd"]) * inv}
+        return ZMPData(zmp, normal, tangential, dx, dnormal, dtangential)
