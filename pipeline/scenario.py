@@ -1,0 +1,188 @@
+"""Scenarios: a YAML file naming the body, ground, applied loads, stepping pattern and targets.
+
+Schema (every key but ``name``, ``stepping.pattern`` and ``boundary`` is
+optional; defaults in brackets)::
+
+    name: push-250
+    body: {model: human13, mass: 80.0, height: 1.75}       # [model defaults]
+    ground: {slope: 0.0, friction: 1.0}                     # rad, Coulomb [0, 1]
+    loads:                                                  # [none]
+      - {point: shoulder, force: [-250.0, 0.0], moment: 0.0}   # N, N m, ground frame
+    stepping:
+      pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
+      duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9]}    # s
+      total_time: 2.6                                       # s, or null = free
+    boundary:
+      - {point: l_toe, at: start, x: 0.0}
+      - {point: l_toe, at: end, x: 2.0}                     # x, y or both [m]
+    samples_per_stage: 10                                   # [10]
+    optimizer: {backend: scipy-slsqp, max_iterations: 500, tolerance: 1.0e-6}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
+from pipeline.errors import InputError
+from pipeline.schema import Reader, read_yaml
+from pipeline.zmp import AppliedLoad
+
+#: Stage types of the stepping pattern (SPEC section 5) and the one that follows each.
+STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
+NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
+BACKENDS = ("scipy-slsqp", "nlopt-slsqp")
+MAX_SLOPE_RAD = 1.2
+
+
+@dataclass(frozen=True)
+class BoundaryCondition:
+    """A named point's prescribed position at the start or end of the motion (Eq. 21) [m]."""
+
+    point: str
+    at: str
+    x: float | None = None
+    y: float | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A fully resolved scenario (all defaults filled in)."""
+
+    name: str
+    source: str
+    body_model: str
+    mass: float
+    height: float
+    slope: float
+    friction: float
+    loads: tuple[AppliedLoad, ...] = ()
+    pattern: tuple[str, ...] = ()
+    duration_bounds: dict = field(default_factory=dict)
+    total_time: float | None = None
+    boundary: tuple[BoundaryCondition, ...] = ()
+    samples_per_stage: int = 10
+    optimizer: dict = field(default_factory=dict)
+
+    def body(self) -> Body:
+        """The body model scaled to this scenario's mass and height."""
+        return load_body(self.body_model, self.mass, self.height)
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios (``models/scenarios/*.yaml``)."""
+    folder = resources.files("models").joinpath("scenarios")
+    if not folder.is_dir():
+        return []
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """A built-in scenario name or a path to a YAML file."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        return candidate
+    if name_or_path in builtin_names():
+        return Path(str(resources.files("models").joinpath("scenarios", f"{name_or_path}.yaml")))
+    raise InputError(name_or_path, "", "no such scenario file or built-in scenario; built-in: "
+                     + ", ".join(builtin_names()))
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    """Read and validate a scenario; every problem is one InputError line."""
+    path = scenario_path(name_or_path)
+    return parse_scenario(read_yaml(path), str(path))
+
+
+def parse_scenario(doc: object, source: str) -> Scenario:
+    """Validate a parsed scenario document and resolve its defaults."""
+    r = Reader(source)
+    top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary",
+                              "samples_per_stage", "optimizer"}, {"name", "stepping", "boundary"})
+    name = r.string(top["name"], "name")
+    body_doc = r.mapping(top.get("body", {}), "body", {"model", "mass", "height"})
+    model = r.string(body_doc.get("model", "human13"), "body.model")
+    if not model_path(model).exists():
+        raise r.fail("body.model", f"no body model '{model}' (expected a built-in name or a YAML file)")
+    mass = r.optional_number(body_doc.get("mass"), "body.mass", low=MASS_RANGE_KG[0], high=MASS_RANGE_KG[1])
+    height = r.optional_number(body_doc.get("height"), "body.height",
+                               low=HEIGHT_RANGE_M[0], high=HEIGHT_RANGE_M[1])
+    body = load_body(model, mass, height)
+
+    ground = r.mapping(top.get("ground", {}), "ground", {"slope", "friction"})
+    slope = r.number(ground.get("slope", 0.0), "ground.slope", -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
+    friction = r.number(ground.get("friction", 1.0), "ground.friction", 0.0, 10.0, low_open=True)
+
+    loads = tuple(_parse_load(r, item, f"loads[{i}]", body)
+                  for i, item in enumerate(r.sequence(top.get("loads", []) or [], "loads")))
+    pattern, bounds, total = _parse_stepping(r, top["stepping"])
+    boundary = tuple(_parse_boundary(r, item, f"boundary[{i}]", body)
+                     for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
+    samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, 100)
+    opt = r.mapping(top.get("optimizer", {}), "optimizer", {"backend", "max_iterations", "tolerance"})
+    optimizer = {"backend": r.string(opt.get("backend", BACKENDS[0]), "optimizer.backend", list(BACKENDS)),
+                 "max_iterations": r.integer(opt.get("max_iterations", 500), "optimizer.max_iterations", 1),
+                 "tolerance": r.number(opt.get("tolerance", 1e-6), "optimizer.tolerance", 0.0, 1.0,
+                                       low_open=True)}
+    return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
+                    slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
+                    total_time=total, boundary=boundary, samples_per_stage=samples, optimizer=optimizer)
+
+
+def _parse_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
+    d = r.mapping(item, f, {"point", "force", "moment"}, {"point"})
+    point = r.string(d["point"], f"{f}.point", list(body.point_names))
+    force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
+    moment = r.number(d.get("moment", 0.0), f"{f}.moment")
+    return AppliedLoad(point=point, force=force, moment=moment)
+
+
+def _parse_stepping(r: Reader, doc: object):
+    d = r.mapping(doc, "stepping", {"pattern", "duration_bounds", "total_time"}, {"pattern"})
+    items = r.sequence(d["pattern"], "stepping.pattern", min_length=1)
+    pattern = tuple(r.string(s, f"stepping.pattern[{i}]", list(STAGE_TYPES)) for i, s in enumerate(items))
+    for i in range(1, len(pattern)):
+        if pattern[i] != NEXT_STAGE[pattern[i - 1]]:
+            raise r.fail(f"stepping.pattern[{i}]", f"after {pattern[i - 1]} expected "
+                         f"{NEXT_STAGE[pattern[i - 1]]} (each stage lifts or lands one foot point), "
+                         f"got {pattern[i]}")
+    bd = r.mapping(d.get("duration_bounds", {}), "stepping.duration_bounds", {"DS", "SS"})
+    bounds = {}
+    for kind, default in (("DS", (0.05, 0.4)), ("SS", (0.3, 0.9))):
+        f = f"stepping.duration_bounds.{kind}"
+        pair = r.sequence(bd.get(kind, list(default)), f, length=2)
+        lo = r.number(pair[0], f"{f}[0]", 0.0, 10.0, low_open=True)
+        hi = r.number(pair[1], f"{f}[1]", 0.0, 10.0, low_open=True)
+        if lo > hi:
+            raise r.fail(f, f"expected min <= max, got [{lo:g}, {hi:g}]")
+        bounds[kind] = (lo, hi)
+    total = r.optional_number(d.get("total_time"), "stepping.total_time", low=0.0, low_open=True)
+    if total is not None:
+        kinds = [s[1:] for s in pattern]
+        lo = sum(bounds[k][0] for k in kinds)
+        hi = sum(bounds[k][1] for k in kinds)
+        if not lo <= total <= hi:
+            raise r.fail("stepping.total_time", f"the duration bounds allow a total time in "
+                         f"[{lo:g}, {hi:g}] s for this pattern, got {total:g}")
+    return pattern, bounds, total
+
+
+def _parse_boundary(r: Reader, item: object, f: str, body: Body) -> BoundaryCondition:
+    d = r.mapping(item, f, {"point", "at", "x", "y"}, {"point", "at"})
+    point = r.string(d["point"], f"{f}.point", list(body.point_names))
+    at = r.string(d["at"], f"{f}.at", ["start", "end"])
+    x = r.optional_number(d.get("x"), f"{f}.x")
+    y = r.optional_number(d.get("y"), f"{f}.y")
+    if x is None and y is None:
+        raise r.fail(f, "expected x, y or both")
+    return BoundaryCondition(point=point, at=at, x=x, y=y)
+
+
+def default_scenario(body_model: str = "human13", mass: float | None = None, height: float | None = None,
+                     slope: float = 0.0, friction: float = 1.0) -> Scenario:
+    """A scenario with only a body and ground (for ``gaitzmp model`` without a scenario)."""
+    body = load_body(body_model, mass, height)
+    return Scenario(name=body.name, source="defaults", body_model=body_model, mass=body.mass,
+                    height=body.height, slope=slope, friction=friction)

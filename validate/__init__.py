@@ -1,0 +1,1 @@
+"""gaitzmp physics validation in MuJoCo: generated MJCF, inverse dynamics, replay."""

@@ -1,0 +1,200 @@
+"""MJCF generation: the same linkage as the pipeline, as a planar MuJoCo model (SPEC sections 1, 2, 8).
+
+Ground ``y`` is MJCF ``z``.  Root joints on the trunk body at the hip:
+slide-x ``pelvis_x``, slide-z ``pelvis_y``, hinge ``trunk`` (axis 0 -1 0, so
+that positive angles are counter-clockwise as in the pipeline).  Each segment
+is a body with an explicit point-mass inertial; every named point is a site;
+heel and toe contact spheres are centred on the foot points and the floor
+plane lies one contact radius below ``z = 0``, so a foot point touches the
+ground exactly when its height is 0.  Slopes rotate gravity; the floor stays
+level in the model frame.  Drawn capsules collide with the floor only (a
+fall), never with each other.
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+
+from pipeline.body import ROOT_POINT, Body
+from pipeline.scenario import Scenario
+from pipeline.zmp import STANDARD_GRAVITY, gravity_vector
+
+#: Collision bits: the floor collides with body geoms, body geoms not with each other.
+FLOOR_BITS = (1, 2)      # contype, conaffinity
+BODY_BITS = (2, 1)
+SLIDE_AXIS = {"slide_x": (1.0, 0.0, 0.0), "slide_y": (0.0, 0.0, 1.0)}
+HINGE_AXIS = (0.0, -1.0, 0.0)
+METADATA = "gaitzmp"
+
+
+def to_mj(xy) -> list[float]:
+    """Ground-frame (x, y) to MJCF (x, 0, z)."""
+    return [float(xy[0]), 0.0, float(xy[1])]
+
+
+def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
+    """The MJCF model of ``body`` on the scenario's ground, as an MjSpec."""
+    mj = body.mujoco
+    spec = mujoco.MjSpec()
+    spec.modelname = f"{body.name}_{scenario.name}"
+    spec.compiler.degree = False
+    spec.option.timestep = mj["timestep"]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = to_mj(gravity_vector(scenario.slope, STANDARD_GRAVITY))
+    spec.add_text(name=METADATA, data=json.dumps(_metadata(body, scenario), sort_keys=True))
+    r_contact = mj["contact_radius"]
+    world = spec.worldbody
+    world.add_light(name="sun", pos=[0.0, -3.0, 4.0], dir=[0.0, 0.6, -0.8],
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
+                   pos=[0.0, 0.0, -r_contact], contype=FLOOR_BITS[0], conaffinity=FLOOR_BITS[1],
+                   friction=[scenario.friction, 0.005, 0.0001], rgba=[0.8, 0.8, 0.75, 1.0])
+    bodies: dict[str, mujoco.MjsBody] = {}
+    feet = set(body.foot_points.values())
+    for seg in body.segments:
+        if seg.parent is None:
+            mb = world.add_body(name=seg.name, pos=[0.0, 0.0, 0.0])
+            for coord, kind in zip(body.coordinates, body.kinds, strict=True):
+                if kind in SLIDE_AXIS:
+                    mb.add_joint(name=coord, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=SLIDE_AXIS[kind])
+            pos = np.zeros(2)
+        else:
+            pos = body.local_point(seg.origin) if seg.origin != ROOT_POINT else np.zeros(2)
+            mb = bodies[seg.parent].add_body(name=seg.name, pos=to_mj(pos))
+        i = body.coordinate_index(seg.joint)
+        limited = np.isfinite(body.lower[i]) and np.isfinite(body.upper[i])
+        mb.add_joint(name=seg.joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=HINGE_AXIS,
+                     limited=mujoco.mjtLimited.mjLIMITED_TRUE if limited else mujoco.mjtLimited.mjLIMITED_FALSE,
+                     range=[body.lower[i], body.upper[i]] if limited else [0.0, 0.0])
+        mb.explicitinertial = True
+        mb.mass = seg.mass
+        mb.ipos = to_mj(seg.com)
+        mb.inertia = [mj["point_inertia"]] * 3
+        bodies[seg.name] = mb
+        if seg.parent is None:
+            mb.add_site(name=ROOT_POINT, pos=[0.0, 0.0, 0.0], size=[0.01, 0, 0])
+        for pname, xy in seg.points.items():
+            mb.add_site(name=pname, pos=to_mj(xy), size=[0.01, 0, 0])
+            if pname in feet:
+                mb.add_geom(name=f"{pname}_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                            size=[r_contact, 0, 0], pos=to_mj(xy), contype=BODY_BITS[0],
+                            conaffinity=BODY_BITS[1], friction=[scenario.friction, 0.005, 0.0001],
+                            solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]),
+                            rgba=[0.9, 0.2, 0.2, 1.0])
+        _add_segment_geoms(mb, seg, feet, mj["segment_radius"])
+    for coord in body.actuated:
+        spec.add_actuator(name=coord, target=coord, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                          gainprm=[mj["servo_kp"]] + [0.0] * 9,
+                          biasprm=[0.0, -mj["servo_kp"], -mj["servo_kv"]] + [0.0] * 7)
+    return spec
+
+
+def _add_segment_geoms(mb, seg, feet: set, radius: float) -> None:
+    """Drawn capsules from a segment's origin to each of its points.
+
+    Foot capsules (ankle to heel and toe, and the sole) are drawn only: the
+    contact spheres carry the foot's contact.  Other capsules collide with
+    the floor, so that a fall shows as a contact.
+    """
+    is_foot = any(p in feet for p in seg.points)
+    bits, r = ((0, 0), 0.5 * radius) if is_foot else (BODY_BITS, radius)
+    ends = list(seg.points.values())
+    segments = [(np.zeros(2), xy) for xy in ends]
+    if is_foot and len(ends) == 2:
+        segments.append((ends[0], ends[1]))
+    for k, (a, b) in enumerate(segments):
+        mb.add_geom(name=f"{seg.name}_geom{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r, 0, 0],
+                    fromto=to_mj(a) + to_mj(b), contype=bits[0], conaffinity=bits[1],
+                    rgba=[0.3, 0.5, 0.8, 1.0])
+
+
+def _metadata(body: Body, scenario: Scenario) -> dict:
+    """What the model was built for: checked by ``validate`` against the result files."""
+    return {"body_model": body.name, "mass": body.mass, "height": body.height, "slope": scenario.slope,
+            "friction": scenario.friction, "scenario": scenario.name,
+            "loads": [{"point": ld.point, "force": list(ld.force), "moment": ld.moment} for ld in scenario.loads]}
+
+
+def build_model(body: Body, scenario: Scenario) -> mujoco.MjModel:
+    """Compiled MjModel of ``build_spec``."""
+    return build_spec(body, scenario).compile()
+
+
+def write_mjcf(body: Body, scenario: Scenario, path) -> str:
+    """Write the MJCF XML to ``path`` atomically; returns the XML text."""
+    from pipeline.results import atomic_write_text
+
+    xml = mjcf_text(build_spec(body, scenario))
+    atomic_write_text(path, xml)
+    return xml
+
+
+def mjcf_text(spec: mujoco.MjSpec) -> str:
+    """The spec as MJCF XML with every body-defining number at full double precision.
+
+    ``MjSpec.to_xml`` prints 6 significant digits, which moves points by up
+    to ~1e-7 m; positions, masses, inertias, joint ranges, contact sizes and
+    gravity are rewritten here with ``repr`` (exact round trip), so that the
+    file is the same model as the spec.
+    """
+    spec.compile()
+    root = ET.fromstring(spec.to_xml())
+    exact = _exact
+
+    option = root.find("option")
+    if option is not None and "gravity" in option.attrib:
+        option.set("gravity", exact(spec.option.gravity))
+    for el in root.iter("body"):
+        sb = spec.body(el.get("name"))
+        el.set("pos", exact(sb.pos))
+        inertial = el.find("inertial")
+        if inertial is not None:
+            inertial.set("pos", exact(sb.ipos))
+            inertial.set("mass", exact([sb.mass]))
+            inertial.set("diaginertia", exact(sb.inertia))
+    for el in root.iter("site"):
+        el.set("pos", exact(spec.site(el.get("name")).pos))
+    for el in root.iter("joint"):
+        if "range" in el.attrib:
+            el.set("range", exact(spec.joint(el.get("name")).range))
+    for el in root.iter("geom"):
+        sg = spec.geom(el.get("name"))
+        if sg.type in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_PLANE):
+            el.set("pos", exact(sg.pos))
+            el.set("size", exact(sg.size[:1] if sg.type == mujoco.mjtGeom.mjGEOM_SPHERE else sg.size))
+    for el in root.iter("text"):      # to_xml writes the data as content; MJCF wants the attribute
+        if el.text and "data" not in el.attrib:
+            el.set("data", el.text.strip())
+            el.text = None
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _exact(values) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def qpos_index(model: mujoco.MjModel, body: Body) -> np.ndarray:
+    """qpos (= qvel, hinge/slide only) address of each pipeline coordinate, shape (13,)."""
+    return np.array([model.joint(name).qposadr[0] for name in body.coordinates])
+
+
+def model_table(model: mujoco.MjModel, body: Body) -> str:
+    """A text table of the model: bodies, masses, CoM positions, joint ranges, total mass."""
+    lines = [f"{'body':<13} {'mass kg':>8} {'com x':>8} {'com z':>8}  {'joint':<11} {'range rad':>17}"]
+    for b in range(1, model.nbody):
+        name = model.body(b).name
+        jnt = model.body_jntadr[b] + model.body_jntnum[b] - 1
+        jname = model.joint(jnt).name
+        rng = model.jnt_range[jnt]
+        rtxt = f"[{rng[0]:+.2f}, {rng[1]:+.2f}]" if model.jnt_limited[jnt] else "unlimited"
+        ipos = model.body_ipos[b]
+        lines.append(f"{name:<13} {model.body_mass[b]:8.3f} {ipos[0]:8.4f} {ipos[2]:8.4f}  {jname:<11} {rtxt:>17}")
+    lines.append(f"total mass {model.body_mass.sum():.3f} kg; {model.nsite} sites, "
+                 f"{model.nu} actuators, gravity {np.round(model.opt.gravity, 4).tolist()} m/s^2")
+    return "\n".join(lines)
