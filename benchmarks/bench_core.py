@@ -1,0 +1,57 @@
+"""Benchmark of the inner loop: kinematics + modified ZMP for 100 samples, with and without derivatives.
+
+Prints medians of repeated runs and the ratio derivatives / values, both
+measured in this process.  Run: ``python benchmarks/bench_core.py``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from pipeline.body import load_body
+from pipeline.bspline import basis_samples, clamped_knot_vector
+from pipeline.kinematics import Kinematics
+from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
+
+
+def median_time(fn, repeats: int = 200, rounds: int = 7) -> float:
+    """Median over ``rounds`` of the mean time of ``repeats`` calls [s]."""
+    fn()
+    times = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        times.append((time.perf_counter() - t0) / repeats)
+    return statistics.median(times)
+
+
+def main() -> None:
+    body = load_body()
+    kin = Kinematics(body)
+    model = ZMPModel(kin, gravity_vector(0.1), [AppliedLoad("shoulder", (-250.0, 0.0))])
+    rng = np.random.default_rng(0)
+    n = 100
+    q, qd, qdd = (rng.uniform(-0.5, 0.5, (n, 13)) for _ in range(3))
+    q[:, 1] += 0.9
+    values = median_time(lambda: model.evaluate(q, qd, qdd, derivatives=False))
+    derivs = median_time(lambda: model.evaluate(q, qd, qdd, derivatives=True))
+    kin_all = median_time(lambda: kin.evaluate(q, qd, qdd, derivatives=True))
+    breaks = np.linspace(0.0, 2.6, 28)                      # 9 stages x 3 spans
+    knots, dknots = clamped_knot_vector(breaks)
+    span = np.repeat(np.arange(3, 3 + 27), 4)[:n]
+    frac = np.tile(np.linspace(0.0, 1.0, 4), 27)[:n]
+    spline = median_time(lambda: basis_samples(knots, dknots, span, frac), repeats=50)
+    print(f"samples: {n}")
+    print(f"kinematics + ZMP, values only:        {values * 1e3:7.3f} ms")
+    print(f"kinematics + ZMP, all derivatives:    {derivs * 1e3:7.3f} ms")
+    print(f"ratio derivatives / values:           {derivs / values:7.2f}")
+    print(f"kinematics of all 25 points + derivs: {kin_all * 1e3:7.3f} ms")
+    print(f"B-spline basis + knot derivatives (28 knots, {n} samples): {spline * 1e3:7.3f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""The body model file: scaling, the SPEC's numbers, and one-line errors for bad files."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+import yaml
+
+from pipeline.body import COORDINATES, load_body, model_path, parse_body
+from pipeline.errors import InputError
+from pipeline.kinematics import Kinematics
+
+
+def test_default_body_matches_the_spec_table(body):
+    assert body.mass == 80.0 and body.height == 1.75
+    assert body.coordinates == COORDINATES
+    fractions = {s.name: s.mass / body.mass for s in body.segments}
+    assert fractions["trunk"] == pytest.approx(0.578)
+    assert fractions["r_thigh"] == fractions["l_thigh"] == pytest.approx(0.100)
+    assert fractions["r_foot"] == pytest.approx(0.0145)
+    assert sum(fractions.values()) == pytest.approx(1.0)
+    kin = Kinematics(body)
+    pos = kin.evaluate(np.zeros((1, 13))).pos[0]
+    H = body.height
+    at = {n: pos[kin.index[n]] for n in kin.names}
+    assert at["shoulder"][1] == pytest.approx(0.288 * H)
+    assert at["r_knee"][1] == pytest.approx(-0.245 * H)
+    assert at["r_ankle"][1] == pytest.approx(-(0.245 + 0.246) * H)
+    sole = -(0.245 + 0.246 + 0.039) * H
+    foot = 0.152 * H
+    np.testing.assert_allclose(at["r_heel"], [-0.2 * foot, sole])
+    np.testing.assert_allclose(at["r_toe"], [0.8 * foot, sole])
+    np.testing.assert_allclose(at["r_hand"], [0.0, (0.288 - 0.186 - 0.2) * H])
+    np.testing.assert_allclose(at["trunk_com"], [0.0, 0.626 * 0.288 * H])
+    np.testing.assert_allclose(at["r_forearm_com"], [0.0, (0.288 - 0.186 - 0.682 * 0.146) * H])
+    np.testing.assert_allclose(at["r_foot_com"], (at["r_ankle"] + at["r_toe"]) / 2)
+
+
+def test_scaling_to_mass_and_height():
+    ref, big = load_body(), load_body(mass=100.0, height=2.1)
+    np.testing.assert_allclose(big.masses, ref.masses * 100.0 / 80.0)
+    for a, b in zip(ref.segments, big.segments, strict=True):
+        np.testing.assert_allclose(b.com, a.com * 2.1 / 1.75)
+        for name in a.points:
+            np.testing.assert_allclose(b.points[name], a.points[name] * 2.1 / 1.75)
+    np.testing.assert_array_equal(big.lower, ref.lower)
+
+
+@pytest.fixture()
+def model_doc():
+    return yaml.safe_load(model_path("human13").read_text())
+
+
+def _error(doc) -> str:
+    with pytest.raises(InputError) as info:
+        parse_body(doc, "bad.yaml")
+    text = str(info.value)
+    assert text.startswith("bad.yaml: ") and "\n" not in text
+    return text
+
+
+def test_unknown_key_is_named_with_a_suggestion(model_doc):
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][1]["mass_fraktion"] = doc["segments"][1].pop("mass_fraction")
+    text = _error(doc)
+    assert "segments[1].mass_fraktion" in text and "did you mean 'mass_fraction'" in text
+
+
+def test_mass_fractions_must_add_up(model_doc):
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][0]["mass_fraction"] = 0.6
+    assert "add up to 1" in _error(doc)
+
+
+def test_wrong_types_and_limits(model_doc):
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][2]["points"]["r_ankle"] = [0.0, "long"]
+    assert "segments[2].points.r_ankle[1]: expected a number" in _error(doc)
+    doc = copy.deepcopy(model_doc)
+    doc["coordinates"][3]["limits"] = [0.5, -0.5]
+    assert "coordinates[3].limits" in _error(doc)
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][3]["origin"] = "l_knee"
+    assert "segments[3].origin" in _error(doc)
+    doc = copy.deepcopy(model_doc)
+    del doc["mujoco"]["timestep"]
+    assert "mujoco.timestep: missing" in _error(doc)
+
+
+def test_missing_model_file_is_one_line():
+    with pytest.raises(InputError) as info:
+        load_body("no_such_body")
+    assert "no body model 'no_such_body'" in str(info.value)

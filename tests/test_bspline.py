@@ -1,0 +1,93 @@
+"""Cubic clamped B-spline invariants (SPEC section 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import BSpline
+
+from pipeline.bspline import basis_samples, clamped_knot_vector, locate
+
+BREAKS = np.array([0.0, 0.13, 0.5, 0.62, 1.1, 1.4, 2.0])
+
+
+def samples_at(breaks, t):
+    knots, dknots = clamped_knot_vector(breaks)
+    span, frac = locate(knots, t)
+    return knots, basis_samples(knots, dknots, span, frac)
+
+
+def test_partition_of_unity_and_its_derivatives():
+    t = np.linspace(BREAKS[0], BREAKS[-1], 301)
+    _, b = samples_at(BREAKS, t)
+    np.testing.assert_allclose(b.N.sum(axis=1), 1.0, atol=1e-14)
+    np.testing.assert_allclose(b.N1.sum(axis=1), 0.0, atol=1e-11)
+    np.testing.assert_allclose(b.N2.sum(axis=1), 0.0, atol=1e-9)
+    assert np.all(b.N >= -1e-15)
+    assert np.all(np.count_nonzero(np.abs(b.N) > 0, axis=1) <= 4)
+    # the knot derivatives of a partition of unity vanish too
+    np.testing.assert_allclose(b.dN.sum(axis=1), 0.0, atol=1e-12)
+
+
+def test_matches_scipy_values_and_time_derivatives():
+    rng = np.random.default_rng(0)
+    t = np.sort(rng.uniform(BREAKS[0], BREAKS[-1], 200))
+    knots, b = samples_at(BREAKS, t)
+    ctrl = rng.normal(size=(len(knots) - 4, 3))
+    ref = BSpline(knots, ctrl, 3)
+    np.testing.assert_allclose(b.N @ ctrl, ref(t), atol=1e-12)
+    np.testing.assert_allclose(b.N1 @ ctrl, ref(t, 1), atol=1e-10)
+    np.testing.assert_allclose(b.N2 @ ctrl, ref(t, 2), atol=1e-8)
+
+
+def test_time_derivatives_against_differences():
+    rng = np.random.default_rng(1)
+    t = rng.uniform(BREAKS[0] + 1e-3, BREAKS[-1] - 1e-3, 50)
+    t = t[np.min(np.abs(t[:, None] - BREAKS[None]), axis=1) > 1e-3]   # away from knots
+    h = 1e-6
+    _, b = samples_at(BREAKS, t)
+    _, bp = samples_at(BREAKS, t + h)
+    _, bm = samples_at(BREAKS, t - h)
+    np.testing.assert_allclose(b.N1, (bp.N - bm.N) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(b.N2, (bp.N1 - bm.N1) / (2 * h), atol=1e-4)
+
+
+def test_reproduces_a_cubic_polynomial_exactly():
+    coeff = np.array([0.3, -1.2, 0.7, 0.25])           # c0 + c1 t + c2 t^2 + c3 t^3
+    poly = np.polynomial.Polynomial(coeff)
+    t_fit = np.linspace(BREAKS[0], BREAKS[-1], 80)
+    _, b = samples_at(BREAKS, t_fit)
+    ctrl, *_ = np.linalg.lstsq(b.N, poly(t_fit), rcond=None)
+    t = np.linspace(BREAKS[0], BREAKS[-1], 333)
+    _, b = samples_at(BREAKS, t)
+    np.testing.assert_allclose(b.N @ ctrl, poly(t), atol=1e-12)
+    np.testing.assert_allclose(b.N1 @ ctrl, poly.deriv(1)(t), atol=1e-10)
+    np.testing.assert_allclose(b.N2 @ ctrl, poly.deriv(2)(t), atol=1e-9)
+
+
+def test_clamped_ends_interpolate_the_end_control_points():
+    rng = np.random.default_rng(2)
+    knots, b = samples_at(BREAKS, np.array([BREAKS[0], BREAKS[-1]]))
+    ctrl = rng.normal(size=len(knots) - 4)
+    q = b.N @ ctrl
+    assert q[0] == pytest.approx(ctrl[0], abs=1e-14)
+    assert q[1] == pytest.approx(ctrl[-1], abs=1e-14)
+    # end slopes: 3 (c1 - c0) / (k4 - k1) and 3 (c_n - c_{n-1}) / (k_{n+3} - k_n)
+    qd = b.N1 @ ctrl
+    assert qd[0] == pytest.approx(3 * (ctrl[1] - ctrl[0]) / (knots[4] - knots[1]))
+    assert qd[1] == pytest.approx(3 * (ctrl[-1] - ctrl[-2]) / (knots[-2] - knots[-5]))
+
+
+def test_samples_move_with_the_knots():
+    knots, dknots = clamped_knot_vector(BREAKS)
+    span, frac = np.array([3, 5, 8]), np.array([0.0, 0.5, 1.0])
+    b = basis_samples(knots, dknots, span, frac)
+    np.testing.assert_allclose(b.t, knots[span] + frac * (knots[span + 1] - knots[span]))
+    expected = dknots[span] + frac[:, None] * (dknots[span + 1] - dknots[span])
+    np.testing.assert_allclose(b.dt, expected)
+
+
+def test_rejects_samples_in_empty_spans():
+    knots, dknots = clamped_knot_vector(BREAKS)
+    with pytest.raises(ValueError):
+        basis_samples(knots, dknots, np.array([1]), np.array([0.5]))

@@ -1,0 +1,172 @@
+"""The derivative registry: every analytical Jacobian against central finite differences.
+
+Each case builds ``(fun, jac, x0)`` at a random point; ``check_jacobian``
+(the same helper ``--check-gradients`` uses) must find a relative error of at
+most 1e-6.  A Jacobian that a module offers but that is missing here fails
+``test_registry_covers_every_jacobian``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pipeline.bspline import BasisSamples, basis_samples, clamped_knot_vector
+from pipeline.derivcheck import check_jacobian
+from pipeline.kinematics import KinematicsData
+from pipeline.zmp import AppliedLoad, ZMPData, ZMPModel, gravity_vector
+from tests.conftest import random_state
+
+RTOL = 1e-6
+STATE = ("q", "qd", "qdd")
+
+
+def _state(rng, body):
+    q, qd, qdd = random_state(rng, 1, body)
+    return {"q": q[0], "qd": qd[0], "qdd": qdd[0]}
+
+
+def kinematics_case(quantity: str, wrt: str):
+    """Kinematics ``pos``/``vel``/``acc`` of every point w.r.t. one of q, qd, qdd."""
+    field = {("pos", "q"): "jac", ("vel", "q"): "dvel_dq", ("vel", "qd"): "jac",
+             ("acc", "q"): "dacc_dq", ("acc", "qd"): "dacc_dqd", ("acc", "qdd"): "jac"}[(quantity, wrt)]
+
+    def build(rng, body, kin):
+        s = _state(rng, body)
+
+        def evaluate(x, derivatives):
+            st = dict(s, **{wrt: x})
+            return kin.evaluate(st["q"][None], st["qd"][None], st["qdd"][None], derivatives=derivatives)
+
+        def fun(x):
+            return getattr(evaluate(x, False), quantity).ravel()
+
+        def jac(x):
+            return getattr(evaluate(x, True), field)[0].reshape(-1, len(x))
+
+        return fun, jac, s[wrt]
+    return build
+
+
+def zmp_case(quantity: str, wrt: str):
+    """ZMP ``x``, ``normal`` or ``tangential`` w.r.t. one of q, qd, qdd, with loads on a slope."""
+    dfield = {"x": "dx", "normal": "dnormal", "tangential": "dtangential"}[quantity]
+
+    def build(rng, body, kin):
+        loads = [AppliedLoad(p, tuple(rng.uniform(-200, 200, 2)), float(rng.uniform(-10, 10)))
+                 for p in ("shoulder", "r_hand", "l_hand")]
+        model = ZMPModel(kin, gravity_vector(rng.uniform(-0.5, 0.5)), loads)
+        while True:
+            s = _state(rng, body)
+            if abs(model.evaluate(s["q"][None], s["qd"][None], s["qdd"][None]).normal[0]) > 100.0:
+                break
+
+        def evaluate(x, derivatives):
+            st = dict(s, **{wrt: x})
+            return model.evaluate(st["q"][None], st["qd"][None], st["qdd"][None], derivatives=derivatives)
+
+        def fun(x):
+            return getattr(evaluate(x, False), quantity)
+
+        def jac(x):
+            return getattr(evaluate(x, True), dfield)[wrt]
+
+        return fun, jac, s[wrt]
+    return build
+
+
+def _spline_setup(rng):
+    breaks = np.cumsum(np.concatenate([[0.0], rng.uniform(0.1, 0.6, 6)]))
+    knots, dknots = clamped_knot_vector(breaks)
+    n_spans = len(breaks) - 1
+    span = np.repeat(np.arange(3, 3 + n_spans), 5)
+    frac = np.tile(np.linspace(0.0, 1.0, 5), n_spans)
+    ctrl = rng.normal(size=(len(knots) - 4, 2))
+    return breaks, span, frac, ctrl
+
+
+def spline_knot_case(order: int):
+    """Spline values (order 0), rates (1), accelerations (2) w.r.t. the breakpoints, samples moving."""
+    def build(rng, body, kin):
+        breaks, span, frac, ctrl = _spline_setup(rng)
+
+        def curve(x):
+            knots, dknots = clamped_knot_vector(x)
+            return basis_samples(knots, dknots, span, frac).curve(ctrl)
+
+        def fun(x):
+            return curve(x)[order].ravel()
+
+        def jac(x):
+            return curve(x)[3 + order].reshape(-1, len(x))
+
+        return fun, jac, breaks
+    return build
+
+
+def spline_ctrl_case(order: int):
+    """Spline values/rates/accelerations w.r.t. the control points (``N``, ``N1``, ``N2``)."""
+    def build(rng, body, kin):
+        breaks, span, frac, ctrl = _spline_setup(rng)
+        knots, dknots = clamped_knot_vector(breaks)
+        b = basis_samples(knots, dknots, span, frac)
+        shape = ctrl.shape
+
+        def fun(x):
+            return b.curve(x.reshape(shape))[order].ravel()
+
+        def jac(x):
+            basis = (b.N, b.N1, b.N2)[order]
+            return np.kron(basis, np.eye(shape[1]))   # rows (sample, column), cols (ctrl, column)
+
+        return fun, jac, ctrl.ravel()
+    return build
+
+
+REGISTRY = {
+    **{f"kinematics.{q}/{w}": kinematics_case(q, w)
+       for q, w in [("pos", "q"), ("vel", "q"), ("vel", "qd"), ("acc", "q"), ("acc", "qd"), ("acc", "qdd")]},
+    **{f"zmp.{q}/{w}": zmp_case(q, w) for q in ("x", "normal", "tangential") for w in STATE},
+    **{f"bspline.order{k}/knots": spline_knot_case(k) for k in range(3)},
+    **{f"bspline.order{k}/ctrl": spline_ctrl_case(k) for k in range(3)},
+}
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_jacobian_matches_finite_differences(name, seed, body, kin):
+    fun, jac, x0 = REGISTRY[name](np.random.default_rng(seed), body, kin)
+    result = check_jacobian(name, fun, jac, x0, rtol=RTOL)
+    assert result.passed, str(result)
+
+
+@pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots"])
+def test_checker_rejects_a_sign_flipped_jacobian(name, body, kin):
+    fun, jac, x0 = REGISTRY[name](np.random.default_rng(0), body, kin)
+    result = check_jacobian(name, fun, lambda x: -jac(x), x0, rtol=RTOL)
+    assert not result.passed and result.rel_error > 1.0
+
+
+def test_checker_rejects_one_wrong_entry(body, kin):
+    fun, jac, x0 = REGISTRY["zmp.x/qdd"](np.random.default_rng(0), body, kin)
+
+    def wrong(x):
+        j = np.array(jac(x), copy=True)
+        j[0, 4] *= 1.01
+        return j
+    assert not check_jacobian("perturbed", fun, wrong, x0, rtol=RTOL).passed
+
+
+def test_registry_covers_every_jacobian():
+    """Every derivative a data class carries has registry cases."""
+    kin_fields = {f.name for f in dataclasses.fields(KinematicsData)} - {"pos", "vel", "acc"}
+    assert kin_fields == {"jac", "dvel_dq", "dacc_dq", "dacc_dqd"}
+    zmp_fields = {f.name for f in dataclasses.fields(ZMPData) if f.name.startswith("d")}
+    for f in zmp_fields:
+        quantity = f[1:]
+        assert all(f"zmp.{quantity}/{w}" in REGISTRY for w in STATE), f
+    spline_fields = {f.name for f in dataclasses.fields(BasisSamples) if f.name.startswith("dN")}
+    assert spline_fields == {"dN", "dN1", "dN2"}
+    assert all(f"bspline.order{k}/knots" in REGISTRY for k in range(3))

@@ -1,0 +1,85 @@
+"""Pipeline kinematics and ZMP against MuJoCo on the generated MJCF (SPEC sections 3, 8)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from pipeline.kinematics import Kinematics
+from pipeline.scenario import default_scenario
+from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
+from tests.conftest import random_state
+from validate.inverse import inverse_zmp
+from validate.mjcf import build_model, qpos_index, write_mjcf
+
+BODIES = [(80.0, 1.75), (55.0, 1.52), (110.0, 1.98)]
+
+
+@pytest.mark.parametrize("mass,height", BODIES)
+def test_named_points_match_mujoco_sites(mass, height, tmp_path):
+    scenario = default_scenario(mass=mass, height=height)
+    body = scenario.body()
+    path = tmp_path / "model.xml"
+    write_mjcf(body, scenario, path)
+    model = mujoco.MjModel.from_xml_path(str(path))      # the written file, not the in-memory spec
+    data = mujoco.MjData(model)
+    kin = Kinematics(body)
+    idx = qpos_index(model, body)
+    q, _, _ = random_state(np.random.default_rng(7), 100, body)
+    pos = kin.evaluate(q).pos
+    com = kin.center_of_mass(q)
+    worst = 0.0
+    for k in range(len(q)):
+        data.qpos[idx] = q[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        for i, name in enumerate(kin.point_names):
+            worst = max(worst, np.abs(data.site(name).xpos[[0, 2]] - pos[k, i]).max())
+        assert np.abs(data.subtree_com[1][[0, 2]] - com[k]).max() < 1e-9
+        assert abs(data.site(kin.point_names[0]).xpos[1]) == 0.0
+    assert worst < 1e-9
+    assert model.body_mass.sum() == pytest.approx(mass, abs=1e-9)
+    assert model.body_subtreemass[1] == pytest.approx(mass, abs=1e-9)
+
+
+def test_every_named_point_is_a_site(body, default_scenario_fx):
+    model = build_model(body, default_scenario_fx)
+    sites = {model.site(i).name for i in range(model.nsite)}
+    assert set(body.point_names) <= sites
+    bodies = {model.body(i).name for i in range(1, model.nbody)}
+    assert bodies == {s.name for s in body.segments}
+    joints = {model.joint(i).name for i in range(model.njnt)}
+    assert joints == set(body.coordinates)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_zmp_matches_mujoco_inverse_dynamics(seed, tmp_path):
+    rng = np.random.default_rng(100 + seed)
+    slope = rng.uniform(-0.6, 0.6)
+    scenario = default_scenario(mass=rng.uniform(50, 100), height=rng.uniform(1.5, 1.95), slope=slope)
+    body = scenario.body()
+    write_mjcf(body, scenario, tmp_path / "model.xml")
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "model.xml"))
+    loads = [AppliedLoad(point, tuple(rng.uniform(-300, 300, 2)), float(rng.uniform(-20, 20)))
+             for point in ("shoulder", "r_hand", "l_hand")]
+    zmp_model = ZMPModel(Kinematics(body), gravity_vector(slope), loads)
+    q, qd, qdd = random_state(rng, 40, body)
+    keep = np.abs(zmp_model.evaluate(q, qd, qdd).normal) > 50.0   # a well-defined ZMP
+    q, qd, qdd = q[keep], qd[keep], qdd[keep]
+    assert len(q) >= 20
+    ours = zmp_model.evaluate(q, qd, qdd)
+    theirs = inverse_zmp(model, body, q, qd, qdd, loads)
+    np.testing.assert_allclose(ours.x, theirs.zmp, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(ours.normal, theirs.force[:, 1], rtol=1e-10, atol=1e-8)
+    np.testing.assert_allclose(ours.tangential, theirs.force[:, 0], rtol=1e-10, atol=1e-8)
+
+
+def test_inverse_zmp_detects_a_missing_load(body, default_scenario_fx):
+    """Negative control: dropping the load from one side must break parity."""
+    model = build_model(body, default_scenario_fx)
+    load = [AppliedLoad("shoulder", (-250.0, 0.0))]
+    q, qd, qdd = random_state(np.random.default_rng(3), 5, body)
+    ours = ZMPModel(Kinematics(body), gravity_vector(0.0), load).evaluate(q, qd, qdd)
+    theirs = inverse_zmp(model, body, q, qd, qdd, ())
+    assert np.abs(ours.x - theirs.zmp).min() > 0.05
