@@ -36,11 +36,13 @@ coordinates:
   - {name: r_hip,      kind: hinge,   limits: [-0.52, 2.09]}
   # knee: flexion is negative here (shank swings back); 135 deg flexion
   - {name: r_knee,     kind: hinge,   limits: [-2.36, 0.0]}
-  # ankle: dorsiflexion +20 deg (0.35), plantarflexion -50 deg (-0.87)
-  - {name: r_ankle,    kind: hinge,   limits: [-0.87, 0.35]}
+  # ankle: plantarflexion -50 deg (-0.87); dorsiflexion +30 deg (0.52): AAOS gives
+  # 20 deg active, non-weight-bearing; weight-bearing (lunge) dorsiflexion is
+  # about 35-45 deg (Bennell et al. 1998), and late stance needs more than 20 deg
+  - {name: r_ankle,    kind: hinge,   limits: [-0.87, 0.52]}
   - {name: l_hip,      kind: hinge,   limits: [-0.52, 2.09]}
   - {name: l_knee,     kind: hinge,   limits: [-2.36, 0.0]}
-  - {name: l_ankle,    kind: hinge,   limits: [-0.87, 0.35]}
+  - {name: l_ankle,    kind: hinge,   limits: [-0.87, 0.52]}
   # trunk, absolute from the vertical: forward bend (negative) to 90 deg for
   # reaching the ground, backward extension (positive) 30 deg (lumbar 25-30 deg)
   - {name: trunk,      kind: hinge,   limits: [-1.57, 0.52]}

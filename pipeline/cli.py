@@ -7,7 +7,7 @@ import sys
 
 from pipeline.errors import InputError
 
-EXIT_OK, EXIT_INPUT = 0, 2
+EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,6 +43,62 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from pipeline.scenario import builtin_names, load_scenario
+
+    print(f"{'name':<12} {'loads':<34} {'slope':>6} {'stages':>6} {'total s':>8}")
+    for name in builtin_names():
+        sc = load_scenario(name)
+        loads = ", ".join(f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N" for ld in sc.loads) or "none"
+        total = "free" if sc.total_time is None else f"{sc.total_time:g}"
+        print(f"{name:<12} {loads:<34} {sc.slope:6.2f} {len(sc.pattern):6d} {total:>8}")
+    return EXIT_OK
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from pipeline.predict import predict
+    from pipeline.results import write_results
+    from pipeline.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise InputError("command line", "--max-iterations", f"expected a positive integer, got {args.max_iterations}")
+    out = args.output or f"runs/{scenario.name}"
+    verbose, quiet = args.verbose, args.quiet
+
+    def log(rec):
+        if not quiet and (verbose or rec.iteration % 10 == 0):
+            print(f"  iter {rec.iteration:4d}  cost {rec.cost:+.6e}  max violation {rec.max_violation:9.3e}"
+                  f"  {rec.wall_time_s:6.2f} s", flush=True)
+
+    if not quiet:
+        print(f"optimizing {scenario.name} ({scenario.source}) with {args.backend or scenario.optimizer['backend']}")
+    prediction = predict(scenario, backend=args.backend, max_iterations=args.max_iterations, log=log,
+                         gradient_check=args.check_gradients)
+    for check in prediction.gradient_checks:
+        print(f"  gradient check {check}")
+    summary = write_results(prediction, out)
+    if not quiet:
+        _print_summary(summary, out)
+    if args.check_gradients and not all(c.passed for c in prediction.gradient_checks):
+        print("gaitzmp: error: analytical derivatives disagree with finite differences", file=sys.stderr)
+        return EXIT_FAILED
+    if summary["status"] == "interrupted":
+        return EXIT_INTERRUPTED
+    return EXIT_OK if summary["converged"] else EXIT_FAILED
+
+
+def _print_summary(summary: dict, out: str) -> None:
+    print(f"status {summary['status']} ({summary['message']}); {summary['iterations']} iterations, "
+          f"{summary['evaluations']} evaluations, {summary['wall_time_s']:.2f} s")
+    print(f"cost {summary['cost']:+.6e}  " + "  ".join(f"{k} {v:+.4e}" for k, v in summary["cost_terms"].items()))
+    print("violations: " + "  ".join(f"{k} {v:.2e}" for k, v in summary["violations"].items()))
+    print("stage durations s: " + " ".join(f"{n}={d:.3f}" for n, d in
+                                            zip(summary["stage_names"], summary["stage_durations_s"], strict=True)))
+    print("step lengths m: " + " ".join(f"{s:.3f}" for s in summary["step_lengths_m"]))
+    print(f"wrote {out}/result.json, trajectory.csv, solution.npz, model.xml")
+
+
 def _check_range(option: str, value, bounds) -> None:
     if value is not None and not bounds[0] <= value <= bounds[1]:
         raise InputError("command line", option, f"expected a value in [{bounds[0]:g}, {bounds[1]:g}], got {value:g}")
@@ -61,6 +117,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--slope", type=float, help="ground slope in rad [0]")
     p.add_argument("--friction", type=float, help="ground friction coefficient [1]")
     p.set_defaults(run=_cmd_model)
+
+    p = sub.add_parser("scenarios", help="list the built-in scenarios")
+    p.set_defaults(run=_cmd_scenarios)
+
+    p = sub.add_parser("optimize", help="optimize the motion of a scenario and write the result files")
+    p.add_argument("scenario", help="built-in scenario name or YAML file")
+    p.add_argument("-o", "--output", help="output directory [runs/<name>]")
+    p.add_argument("--backend", choices=["ipopt", "scipy-slsqp", "nlopt-slsqp"], help="optimizer [scenario's]")
+    p.add_argument("--max-iterations", type=int, help="iteration limit [scenario's]")
+    p.add_argument("--check-gradients", action="store_true",
+                   help="check the analytical derivatives against finite differences at the initial guess")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    g.add_argument("--verbose", action="store_true", help="print every iteration")
+    p.set_defaults(run=_cmd_optimize)
     return parser
 
 

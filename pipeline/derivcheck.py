@@ -29,25 +29,34 @@ class JacobianCheck:
 
 
 def finite_difference_jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
-                               step: float = 1e-6) -> np.ndarray:
-    """Central-difference Jacobian of ``fun`` (R^n -> R^m flattened) at ``x``, shape (m, n)."""
+                               step: float = 1e-6, columns: np.ndarray | None = None) -> np.ndarray:
+    """Central-difference Jacobian of ``fun`` (R^n -> R^m flattened) at ``x``, shape (m, n).
+
+    With ``columns``, only those columns are computed (shape (m, len(columns))).
+    """
     x = np.asarray(x, float)
     f0 = np.ravel(fun(x))
-    jac = np.empty((f0.size, x.size))
-    for j in range(x.size):
+    columns = np.arange(x.size) if columns is None else np.asarray(columns, int)
+    jac = np.empty((f0.size, len(columns)))
+    for c, j in enumerate(columns):
         h = step * max(1.0, abs(x[j]))
         xp, xm = x.copy(), x.copy()
         xp[j] += h
         xm[j] -= h
-        jac[:, j] = (np.ravel(fun(xp)) - np.ravel(fun(xm))) / (2.0 * h)
+        jac[:, c] = (np.ravel(fun(xp)) - np.ravel(fun(xm))) / (2.0 * h)
     return jac
 
 
 def check_jacobian(name: str, fun: Callable, jac: Callable, x: np.ndarray, rtol: float = 1e-6,
-                   step: float = 1e-6, floor: float = 1e-8) -> JacobianCheck:
-    """Compare ``jac(x)`` (shape (m, n)) with central differences of ``fun`` at ``x``."""
-    fd = finite_difference_jacobian(fun, x, step)
-    an = np.asarray(jac(np.asarray(x, float)), float).reshape(fd.shape)
+                   step: float = 1e-6, floor: float = 1e-8, columns: np.ndarray | None = None) -> JacobianCheck:
+    """Compare ``jac(x)`` (shape (m, n)) with central differences of ``fun`` at ``x``.
+
+    ``columns`` restricts the comparison to some columns (a cheaper check).
+    """
+    fd = finite_difference_jacobian(fun, x, step, columns)
+    an = np.asarray(jac(np.asarray(x, float)), float).reshape(fd.shape[0], -1)
+    if columns is not None:
+        an = an[:, np.asarray(columns, int)]
     diff = np.abs(an - fd)
     k = int(np.argmax(diff))
     abs_err = float(diff.flat[k]) if diff.size else 0.0

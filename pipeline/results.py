@@ -1,10 +1,20 @@
-"""Result files: atomic writes (temporary file in the same folder, then rename)."""
+"""Result files of an optimize run, each written atomically (temporary file, then rename)."""
 
 from __future__ import annotations
 
+import csv
+import io
+import json
 import os
+import platform
 import tempfile
+from dataclasses import asdict
+from importlib import metadata
 from pathlib import Path
+
+import numpy as np
+
+from pipeline.stepping import FOOT_OF, footsteps
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
@@ -26,3 +36,138 @@ def atomic_write_bytes(path, data: bytes) -> None:
 def atomic_write_text(path, text: str) -> None:
     """Text (UTF-8) version of ``atomic_write_bytes``."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+
+
+RESULT_FILES = ("result.json", "trajectory.csv", "solution.npz", "model.xml")
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and the packages that shape a result."""
+    out = {"python": platform.python_version()}
+    for name in ("gaitzmp", "numpy", "scipy", "mujoco", "nlopt", "cyipopt-wheels", "pyyaml"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def step_lengths(problem, ev) -> list[float]:
+    """Distances between consecutive foot placements along the path [m].
+
+    A placement's position is its heel x while the heel is down, or its toe x
+    minus the heel-to-toe length while only the toe is down, averaged over its
+    samples.
+    """
+    body = problem.body
+    foot_len = float(body.local_point("r_toe")[0] - body.local_point("r_heel")[0])
+    positions = []
+    for step in footsteps(problem.scenario.pattern):
+        xs = []
+        for n, j in enumerate(problem.samples.stage):
+            if not step.first <= j <= step.last:
+                continue
+            down = [p for p in problem.stages[j].contact if FOOT_OF[p] == step.foot]
+            heel = f"{step.foot}_heel"
+            toe = f"{step.foot}_toe"
+            if any(p.endswith("H") for p in down):
+                xs.append(ev.points.pos[n, problem.point_slot[heel], 0])
+            else:
+                xs.append(ev.points.pos[n, problem.point_slot[toe], 0] - foot_len)
+        positions.append(float(np.mean(xs)))
+    return [float(b - a) for a, b in zip(positions[:-1], positions[1:], strict=True)]
+
+
+def scenario_dict(scenario) -> dict:
+    """The fully resolved scenario as plain data."""
+    d = asdict(scenario)
+    d["loads"] = [asdict(ld) for ld in scenario.loads]
+    d["boundary"] = [asdict(bc) for bc in scenario.boundary]
+    d["pattern"] = list(scenario.pattern)
+    d["duration_bounds"] = {k: list(v) for k, v in scenario.duration_bounds.items()}
+    return d
+
+
+def trajectory_table(problem, ev) -> tuple[list[str], np.ndarray, list[str]]:
+    """Column names, numeric rows (one per sample) and stage names of trajectory.csv."""
+    body, kin = problem.body, problem.kin
+    zmp = ev.zmp
+    lo_x, _, hi_x, _ = problem.support_bounds(ev)
+    names = list(body.point_names)
+    pos = kin.evaluate(ev.q, points=np.array([kin.index[n] for n in names])).pos
+    cols = ["t", "stage"] + list(body.coordinates) + [f"d_{c}" for c in body.coordinates] \
+        + [f"dd_{c}" for c in body.coordinates] + ["zmp_x", "bs_min", "bs_max", "normal_force"] \
+        + [f"{p}_{a}" for p in names for a in ("x", "y")]
+    data = np.column_stack([ev.t, problem.samples.stage, ev.q, ev.qd, ev.qdd, zmp.x, lo_x, hi_x, zmp.normal,
+                            pos.reshape(len(ev.t), -1)])
+    stage_names = [problem.stages[j].kind for j in problem.samples.stage]
+    return cols, data, stage_names
+
+
+def write_results(prediction, out_dir) -> dict:
+    """Write result.json, trajectory.csv, solution.npz and model.xml atomically; returns result.json's data."""
+    from validate.mjcf import write_mjcf
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    problem, res = prediction.problem, prediction.result
+    ev = problem.evaluate(res.x)
+    _, durations = problem.layout.split(res.x)
+    _, durations0 = problem.layout.split(prediction.x0)
+    cost_terms = {term.name: float(term.evaluate(ev).value[0]) for _, term in problem.costs}
+    summary = {
+        "status": res.status.value,
+        "converged": res.converged,
+        "message": res.message,
+        "cost": float(res.cost),
+        "cost_terms": cost_terms,
+        "max_violation": max(v for k, v in res.violations.items()),
+        "violations": res.violations,
+        "violations_by_stage": problem.violations_by_stage(res.x),
+        "initial_violations": prediction.initial_violations,
+        "initial_violations_by_stage": problem.violations_by_stage(prediction.x0),
+        "iterations": res.iterations,
+        "evaluations": res.evaluations,
+        "wall_time_s": prediction.wall_time_s,
+        "solve_time_s": res.wall_time_s,
+        "backend": prediction.backend,
+        "stage_names": [st.kind for st in problem.stages],
+        "stage_durations_s": durations.tolist(),
+        "initial_stage_durations_s": durations0.tolist(),
+        "total_time_s": float(durations.sum()),
+        "step_lengths_m": step_lengths(problem, ev),
+        "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
+        "formulation": asdict(problem.options),
+        "scenario": scenario_dict(prediction.scenario),
+        "gradient_checks": [{"name": c.name, "rel_error": c.rel_error, "passed": c.passed}
+                            for c in prediction.gradient_checks],
+        "units": {"cost": "m^2 s (weighted sum)", "zmp_support": "m", "normal_force": "N",
+                  "stance_height": "m", "no_slip": "m/s", "clearance": "m", "boundary": "m",
+                  "total_time": "s", "bounds": "rad or m"},
+        "versions": versions(),
+    }
+    cols, data, stage_names = trajectory_table(problem, ev)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(cols[:2] + ["stage_name"] + cols[2:])
+    for row, name in zip(data, stage_names, strict=True):
+        writer.writerow([repr(float(row[0])), int(row[1]), name] + [repr(float(v)) for v in row[2:]])
+    npz = io.BytesIO()
+    ctrl, _ = problem.layout.split(res.x)
+    np.savez(npz, knots=ev.knots, control_points=ctrl, stage_durations=durations,
+             coordinates=np.array(problem.body.coordinates), stage_names=np.array(summary["stage_names"]))
+    atomic_write_text(out / "trajectory.csv", buf.getvalue())
+    atomic_write_bytes(out / "solution.npz", npz.getvalue())
+    write_mjcf(problem.body, prediction.scenario, out / "model.xml")
+    atomic_write_text(out / "result.json", json.dumps(summary, indent=2, sort_keys=False, default=_json) + "\n")
+    return summary
+
+
+def _json(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f"not JSON serializable: {type(value).__name__}")

@@ -16,7 +16,8 @@ optional; defaults in brackets)::
       - {point: l_toe, at: start, x: 0.0}
       - {point: l_toe, at: end, x: 2.0}                     # x, y or both [m]
     samples_per_stage: 10                                   # [10]
-    optimizer: {backend: scipy-slsqp, max_iterations: 500, tolerance: 1.0e-6}
+    optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}
+    formulation: {spans_per_stage: 3, posture_weight: 0.1}  # see pipeline.formulation.Options
 """
 
 from __future__ import annotations
@@ -33,7 +34,15 @@ from pipeline.zmp import AppliedLoad
 #: Stage types of the stepping pattern (SPEC section 5) and the one that follows each.
 STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
 NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
-BACKENDS = ("scipy-slsqp", "nlopt-slsqp")
+BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
+#: formulation options: key -> (type, low, high); see pipeline.formulation.Options
+FORMULATION_KEYS = {
+    "spans_per_stage": (int, 1, 8), "constraint_form": (str, None, None),
+    "stance_tolerance": (float, 0.0, 0.01), "slip_tolerance": (float, 0.0, 0.1),
+    "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
+    "clearance": (float, 0.0, 0.1), "stability_weight": (float, 0.0, 1e6),
+    "smoothness_weight": (float, 0.0, 1e6), "posture_weight": (float, 0.0, 1e6),
+}
 MAX_SLOPE_RAD = 1.2
 
 
@@ -65,6 +74,7 @@ class Scenario:
     boundary: tuple[BoundaryCondition, ...] = ()
     samples_per_stage: int = 10
     optimizer: dict = field(default_factory=dict)
+    formulation: dict = field(default_factory=dict)
 
     def body(self) -> Body:
         """The body model scaled to this scenario's mass and height."""
@@ -100,7 +110,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     """Validate a parsed scenario document and resolve its defaults."""
     r = Reader(source)
     top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary",
-                              "samples_per_stage", "optimizer"}, {"name", "stepping", "boundary"})
+                              "samples_per_stage", "optimizer", "formulation"}, {"name", "stepping", "boundary"})
     name = r.string(top["name"], "name")
     body_doc = r.mapping(top.get("body", {}), "body", {"model", "mass", "height"})
     model = r.string(body_doc.get("model", "human13"), "body.model")
@@ -126,9 +136,28 @@ def parse_scenario(doc: object, source: str) -> Scenario:
                  "max_iterations": r.integer(opt.get("max_iterations", 500), "optimizer.max_iterations", 1),
                  "tolerance": r.number(opt.get("tolerance", 1e-6), "optimizer.tolerance", 0.0, 1.0,
                                        low_open=True)}
+    formulation = _parse_formulation(r, top.get("formulation", {}))
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
-                    total_time=total, boundary=boundary, samples_per_stage=samples, optimizer=optimizer)
+                    total_time=total, boundary=boundary, samples_per_stage=samples, optimizer=optimizer,
+                    formulation=formulation)
+
+
+def _parse_formulation(r: Reader, doc: object) -> dict:
+    from pipeline.formulation import CONSTRAINT_FORMS
+
+    d = r.mapping(doc, "formulation", set(FORMULATION_KEYS))
+    out = {}
+    for key, value in d.items():
+        kind, low, high = FORMULATION_KEYS[key]
+        f = f"formulation.{key}"
+        if kind is int:
+            out[key] = r.integer(value, f, low, high)
+        elif kind is str:
+            out[key] = r.string(value, f, list(CONSTRAINT_FORMS))
+        else:
+            out[key] = r.number(value, f, low, high)
+    return out
 
 
 def _parse_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:

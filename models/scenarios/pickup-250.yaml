@@ -1,0 +1,20 @@
+# Picking up a 250 N object from a table and delivering it 2 m further on, a
+# little higher: its weight acts at the hands (125 N each); the hands are at
+# the pick-up point at the start and at the delivery point at the end.
+name: pickup-250
+body: {model: human13, mass: 80.0, height: 1.75}
+ground: {slope: 0.0, friction: 1.0}
+loads:
+  - {point: r_hand, force: [0.0, -125.0], moment: 0.0}
+  - {point: l_hand, force: [0.0, -125.0], moment: 0.0}
+stepping:
+  pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
+  duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9]}
+  total_time: 2.6
+boundary:
+  - {point: r_hand, at: start, x: 0.4, y: 0.8}
+  - {point: l_hand, at: start, x: 0.4, y: 0.8}
+  - {point: r_hand, at: end, x: 2.4, y: 1.0}
+  - {point: l_hand, at: end, x: 2.4, y: 1.0}
+samples_per_stage: 10
+optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}

@@ -1,0 +1,651 @@
+"""The optimization problem of the paper (Eq. 8-21, SPEC section 6): design vector, cost, constraints.
+
+Design vector ``x = [control points (n_ctrl x 13, row-major), stage durations (S)]``.
+The breakpoints of the splines are the stage boundaries, with ``m`` spans per
+stage spaced uniformly inside each stage, so every knot is a linear function
+of the durations.  Samples sit at fixed fractions ``p / n_s`` of each stage
+(Eq. 14) and so move with the knots.
+
+Every term (cost or constraint) computes its value and its Jacobian with
+respect to ``x`` from one shared ``Evaluation`` and states its bounds
+``lower <= g(x) <= upper``; constants live in the bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.body import Body
+from pipeline.bspline import basis_samples, clamped_knot_vector
+from pipeline.kinematics import Kinematics
+from pipeline.scenario import Scenario
+from pipeline.stepping import Stage, stages
+from pipeline.zmp import ZMPModel, gravity_vector
+
+CONSTRAINT_FORMS = ("per-sample", "integral")
+
+
+@dataclass(frozen=True)
+class Options:
+    """Formulation choices (scenario key ``formulation``), with units.
+
+    Attributes
+    ----------
+    spans_per_stage : int
+        B-spline spans per gait stage (1 = the paper's one span per stage).
+    constraint_form : str
+        ``per-sample`` (a constraint at every sample) or ``integral``
+        (the paper's Eq. 10: one ``sum max(h, 0)^2 dt = 0`` per constraint family).
+    stance_tolerance : float
+        Allowed |y| of a stance point at a sample [m]; 0 makes it an equality.
+    slip_tolerance : float
+        Allowed |x velocity| of a stance point at a sample [m/s]; 0 = equality.
+    zmp_margin : float
+        Required distance of the ZMP inside the base of support [m].
+    min_normal_force : float
+        Lower bound of the normal ground reaction, fraction of body weight.
+    clearance : float
+        Minimum height of foot points in the air [m].
+    stability_weight : float
+        Weight of the paper's dynamic-stability cost (Eq. 15-16).
+    smoothness_weight : float
+        Weight of the acceleration regularization ``sum ||qdd||^2 dt``
+        (makes the motion smooth; 0 = the paper's cost alone).
+    posture_weight : float
+        Weight of ``sum ||q - q_ref||^2 dt``, the distance from a reference
+        motion (the gait template of the initial guess) at each sample;
+        keeps the motion human-like (0 = off; needs a reference).
+    """
+
+    spans_per_stage: int = 3
+    constraint_form: str = "per-sample"
+    stance_tolerance: float = 5e-4
+    slip_tolerance: float = 5e-3
+    zmp_margin: float = 0.0
+    min_normal_force: float = 0.1
+    clearance: float = 0.0
+    stability_weight: float = 1.0
+    smoothness_weight: float = 1e-5
+    posture_weight: float = 0.1
+
+
+class Layout:
+    """Slicing of the design vector, in one place."""
+
+    def __init__(self, n_stages: int, spans_per_stage: int, n_coordinates: int) -> None:
+        self.n_stages = n_stages
+        self.spans = spans_per_stage
+        self.n_spans = n_stages * spans_per_stage
+        self.n_ctrl = self.n_spans + 3
+        self.n_coord = n_coordinates
+        self.n_ctrl_vars = self.n_ctrl * n_coordinates
+        self.n = self.n_ctrl_vars + n_stages
+        # breaks = B @ [0, cumsum(d)] expanded with uniform sub-knots: breaks = D @ d
+        D = np.zeros((self.n_spans + 1, n_stages))
+        for j in range(n_stages):
+            for r in range(spans_per_stage):
+                row = j * spans_per_stage + r
+                D[row, :j] = 1.0
+                D[row, j] = r / spans_per_stage
+        D[-1, :] = 1.0
+        self.breaks_from_durations = D
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Control points (n_ctrl, 13) and stage durations (S,) [s] of a design vector."""
+        return x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord), x[self.n_ctrl_vars:]
+
+    def join(self, ctrl: np.ndarray, durations: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(ctrl, float).ravel(), np.asarray(durations, float)])
+
+    def knots(self, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full clamped knot vector [s] and its derivative w.r.t. the durations."""
+        breaks = self.breaks_from_durations @ durations
+        knots, dk_db = clamped_knot_vector(breaks)
+        return knots, dk_db @ self.breaks_from_durations
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Sample times of the discretization (Eq. 14): per stage, p = 0 .. n_s.
+
+    ``stage`` (n,), ``p`` (n,), ``span`` index into the knot vector (n,),
+    ``frac`` in the span (n,), ``weight`` trapezoid weights (n,) (the sample
+    times' spacing is ``duration[stage] / n_s``).
+    """
+
+    stage: np.ndarray
+    p: np.ndarray
+    span: np.ndarray
+    frac: np.ndarray
+    weight: np.ndarray
+    per_stage: int
+
+    @classmethod
+    def build(cls, n_stages: int, spans: int, per_stage: int) -> Samples:
+        stage, p = np.divmod(np.arange(n_stages * (per_stage + 1)), per_stage + 1)
+        s = p / per_stage * spans                       # position in spans within the stage
+        local = np.minimum(np.floor(s).astype(int), spans - 1)
+        span = 3 + stage * spans + local
+        frac = s - local
+        weight = np.where((p == 0) | (p == per_stage), 0.5, 1.0)
+        return cls(stage, p, span, frac, weight, per_stage)
+
+    def __len__(self) -> int:
+        return len(self.stage)
+
+
+class Evaluation:
+    """Everything one design vector implies, computed once and shared by all terms."""
+
+    def __init__(self, problem: Problem, x: np.ndarray) -> None:
+        self.x = np.array(x, float)
+        lay = problem.layout
+        self.ctrl, self.durations = lay.split(self.x)
+        self.knots, dknots = lay.knots(self.durations)
+        s = problem.samples
+        self.basis = basis_samples(self.knots, dknots, s.span, s.frac)
+        self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
+        self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
+        self.zmp = problem.zmp_model.evaluate(self.q, self.qd, self.qdd, derivatives=True)
+        self.points = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True,
+                                           points=problem.point_rows)
+        self.problem = problem
+        self.cost_cache = None
+        self.constraint_cache = None
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.basis.t
+
+    def point(self, name: str):
+        """(pos (n,2), vel (n,2), jac (n,2,13), dvel_dq (n,2,13)) of a named point."""
+        k = self.problem.point_slot[name]
+        p = self.points
+        return p.pos[:, k], p.vel[:, k], p.jac[:, k], p.dvel_dq[:, k]
+
+    def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
+              gqdd: np.ndarray | None = None) -> np.ndarray:
+        """Jacobian w.r.t. x of per-sample quantities from their gradients in (q, qd, qdd).
+
+        Parameters
+        ----------
+        rows : ndarray of int, shape (R,)
+            The sample of each quantity.
+        gq, gqd, gqdd : ndarray, shape (R, 13)
+            Gradients w.r.t. q, qd, qdd at that sample (None = zero).
+        """
+        b = self.basis
+        jc = gq[:, None, :] * b.N[rows][:, :, None]
+        jd = np.einsum("rk,rkd->rd", gq, self.dq[rows])
+        if gqd is not None:
+            jc += gqd[:, None, :] * b.N1[rows][:, :, None]
+            jd += np.einsum("rk,rkd->rd", gqd, self.dqd[rows])
+        if gqdd is not None:
+            jc += gqdd[:, None, :] * b.N2[rows][:, :, None]
+            jd += np.einsum("rk,rkd->rd", gqdd, self.dqdd[rows])
+        return np.concatenate([jc.reshape(len(rows), -1), jd], axis=1)
+
+
+@dataclass
+class TermValue:
+    """A term's value, Jacobian (w.r.t. x) and, for constraints, the sample of each row."""
+
+    value: np.ndarray
+    jac: np.ndarray
+    rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+
+class Term:
+    """Base class: ``evaluate(ev) -> TermValue``; constraints set ``lower``/``upper``."""
+
+    name = "term"
+    unit = ""
+    kind = "constraint"          # or "cost"
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        raise NotImplementedError
+
+
+class StabilityCost(Term):
+    """Dynamic-stability cost (Eq. 15-16): ``sum_j sum_p w_p f_DS(t_jp) dt_j``,
+    ``f_DS = (x_ZMP - xi_m)(x_ZMP - xi_M)`` [m^2 s]; negative inside the support."""
+
+    name, unit, kind = "stability", "m^2 s", "cost"
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        n = len(pr.samples)
+        rows = np.arange(n)
+        x, dx = ev.zmp.x, ev.zmp.dx
+        lo_x, lo_j, hi_x, hi_j = pr.support_bounds(ev)
+        f = (x - lo_x) * (x - hi_x)
+        gq = ((2 * x - lo_x - hi_x)[:, None] * dx["q"] - (x - hi_x)[:, None] * lo_j
+              - (x - lo_x)[:, None] * hi_j)
+        gqd = (2 * x - lo_x - hi_x)[:, None] * dx["qd"]
+        gqdd = (2 * x - lo_x - hi_x)[:, None] * dx["qdd"]
+        w = pr.samples.weight * ev.dt
+        jac = ev.chain(rows, gq * w[:, None], gqd * w[:, None], gqdd * w[:, None]).sum(axis=0)
+        jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * f,
+                                                   minlength=pr.layout.n_stages) / pr.samples.per_stage
+        return TermValue(np.array([w @ f]), jac[None, :])
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        """PSD curvature approximation ``sum 2 w dt grad(x_ZMP) grad(x_ZMP)^T`` (d2f/dx_ZMP^2 = 2)."""
+        pr = self.problem
+        dx = ev.zmp.dx
+        g = ev.chain(np.arange(len(pr.samples)), dx["q"], dx["qd"], dx["qdd"])
+        c = 2.0 * pr.samples.weight * ev.dt
+        return (g * c[:, None]).T @ g
+
+
+class SmoothnessCost(Term):
+    """Acceleration regularization ``sum_j sum_p w_p ||qdd(t_jp)||^2 dt_j`` [(rad/s^2)^2 s]."""
+
+    name, unit, kind = "smoothness", "rad^2/s^3", "cost"
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        w = pr.samples.weight * ev.dt
+        sq = (ev.qdd ** 2).sum(axis=1)
+        jac = ev.chain(rows, np.zeros_like(ev.q), None, 2.0 * ev.qdd * w[:, None]).sum(axis=0)
+        jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * sq,
+                                                   minlength=pr.layout.n_stages) / pr.samples.per_stage
+        return TermValue(np.array([w @ sq]), jac[None, :])
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return _coordinate_gauss_newton(ev, ev.basis.N2, ev.dqdd)
+
+
+class ZMPSupport(Term):
+    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m]."""
+
+    name, unit = "zmp_support", "m"
+
+    def rows(self):
+        n = len(self.problem.samples)
+        return np.concatenate([np.arange(n), np.arange(n)])
+
+    def bounds(self):
+        m = 2 * len(self.problem.samples)
+        return np.full(m, self.problem.options.zmp_margin), np.full(m, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        n = len(pr.samples)
+        rows = np.arange(n)
+        x, dx = ev.zmp.x, ev.zmp.dx
+        lo_x, lo_j, hi_x, hi_j = pr.support_bounds(ev)
+        above = ev.chain(rows, dx["q"] - lo_j, dx["qd"], dx["qdd"])
+        below = ev.chain(rows, hi_j - dx["q"], -dx["qd"], -dx["qdd"])
+        return TermValue(np.concatenate([x - lo_x, hi_x - x]), np.vstack([above, below]), self.rows())
+
+
+class NormalForce(Term):
+    """Positive normal ground reaction (Eq. 6 denominator): ``F_n >= min_normal_force m g`` [N]."""
+
+    name, unit = "normal_force", "N"
+
+    def rows(self):
+        return np.arange(len(self.problem.samples))
+
+    def bounds(self):
+        pr = self.problem
+        weight = pr.body.mass * np.linalg.norm(pr.zmp_model.gravity)
+        n = len(pr.samples)
+        return np.full(n, pr.options.min_normal_force * weight), np.full(n, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        d = ev.zmp.dnormal
+        rows = self.rows()
+        return TermValue(ev.zmp.normal, ev.chain(rows, d["q"], d["qd"], d["qdd"]), rows)
+
+
+class _PointRows(Term):
+    """Rows (sample, foot point) chosen per stage; value from a point's y or x velocity."""
+
+    def point_rows(self, stage: Stage) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def _layout(self):
+        pr = self.problem
+        rows, names = [], []
+        for n, j in enumerate(pr.samples.stage):
+            for pt in self.point_rows(pr.stages[j]):
+                rows.append(n)
+                names.append(pt)
+        return np.array(rows, int), names
+
+    def rows(self):
+        return self._layout()[0]
+
+    def _values(self, ev: Evaluation, component: str):
+        rows, names = self._layout()
+        val = np.empty(len(rows))
+        gq = np.zeros((len(rows), ev.q.shape[1]))
+        gqd = np.zeros_like(gq)
+        feet = self.problem.body.foot_points
+        for name in set(names):
+            sel = np.array([nm == name for nm in names])
+            pos, vel, jac, dvel = ev.point(feet[name])
+            r = rows[sel]
+            if component == "y":
+                val[sel] = pos[r, 1]
+                gq[sel] = jac[r, 1]
+            else:                                   # x velocity
+                val[sel] = vel[r, 0]
+                gq[sel] = dvel[r, 0]
+                gqd[sel] = jac[r, 0]
+        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None)
+
+
+class StanceHeight(_PointRows):
+    """Ground points on the ground (Eq. 20): ``|y| <= stance_tolerance`` [m] (= 0 when the tolerance is 0)."""
+
+    name, unit = "stance_height", "m"
+
+    def point_rows(self, stage):
+        return stage.contact
+
+    def bounds(self):
+        tol = self.problem.options.stance_tolerance
+        m = len(self.rows())
+        return np.full(m, -tol), np.full(m, tol)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, "y")
+        return TermValue(val, jac, rows)
+
+
+class NoSlip(_PointRows):
+    """No slip of ground points (Eq. 19): ``|x velocity| <= slip_tolerance`` [m/s]."""
+
+    name, unit = "no_slip", "m/s"
+
+    def point_rows(self, stage):
+        return stage.no_slip
+
+    def bounds(self):
+        tol = self.problem.options.slip_tolerance
+        m = len(self.rows())
+        return np.full(m, -tol), np.full(m, tol)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, "xd")
+        return TermValue(val, jac, rows)
+
+
+class Clearance(_PointRows):
+    """No ground penetration of free foot points (Eq. 20): ``y >= clearance`` [m]."""
+
+    name, unit = "clearance", "m"
+
+    def point_rows(self, stage):
+        return stage.free
+
+    def bounds(self):
+        m = len(self.rows())
+        return np.full(m, self.problem.options.clearance), np.full(m, np.inf)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, "y")
+        return TermValue(val, jac, rows)
+
+
+class Boundary(Term):
+    """Prescribed start/end positions of named points (Eq. 21) [m]."""
+
+    name, unit = "boundary", "m"
+
+    def _items(self):
+        pr = self.problem
+        n = len(pr.samples)
+        items = []
+        for bc in pr.scenario.boundary:
+            row = 0 if bc.at == "start" else n - 1
+            for axis, target in ((0, bc.x), (1, bc.y)):
+                if target is not None:
+                    items.append((bc.point, row, axis, target))
+        return items
+
+    def rows(self):
+        return np.array([row for _, row, _, _ in self._items()], int)
+
+    def bounds(self):
+        targets = np.array([t for *_, t in self._items()], float)
+        return targets, targets.copy()
+
+    def evaluate(self, ev):
+        items = self._items()
+        rows = self.rows()
+        val = np.empty(len(items))
+        gq = np.zeros((len(items), ev.q.shape[1]))
+        for i, (point, row, axis, _) in enumerate(items):
+            pos, _, jac, _ = ev.point(point)
+            val[i] = pos[row, axis]
+            gq[i] = jac[row, axis]
+        return TermValue(val, ev.chain(rows, gq), rows)
+
+
+class TotalTime(Term):
+    """Fixed total time: ``sum of durations = total_time`` [s] (only when the scenario fixes it)."""
+
+    name, unit = "total_time", "s"
+    dense = True
+
+    def rows(self):
+        return np.array([len(self.problem.samples) - 1])
+
+    def bounds(self):
+        t = self.problem.scenario.total_time
+        return np.array([t]), np.array([t])
+
+    def evaluate(self, ev):
+        lay = self.problem.layout
+        jac = np.zeros((1, lay.n))
+        jac[0, lay.n_ctrl_vars:] = 1.0
+        return TermValue(np.array([ev.durations.sum()]), jac, self.rows())
+
+
+class Integral(Term):
+    """The paper's aggregated form (Eq. 10) of a per-sample constraint term:
+    ``H = sum_rows w dt max(h, 0)^2 = 0`` with ``h`` the bound violation of each row."""
+
+    unit = "m^2 s"
+    dense = True
+
+    def __init__(self, problem: Problem, inner: Term) -> None:
+        super().__init__(problem)
+        self.inner = inner
+        self.name = f"{inner.name}_integral"
+
+    def rows(self):
+        return np.array([len(self.problem.samples) - 1])
+
+    def bounds(self):
+        return np.zeros(1), np.zeros(1)
+
+    def evaluate(self, ev):
+        tv = self.inner.evaluate(ev)
+        lo, hi = self.inner.bounds()
+        over = np.maximum(tv.value - hi, 0.0)
+        under = np.maximum(lo - tv.value, 0.0)
+        w = self.problem.samples.weight[tv.rows] * ev.dt[tv.rows]
+        h = w @ (over ** 2 + under ** 2)
+        jac = (2 * w * (over - under)) @ tv.jac
+        stage = self.problem.samples.stage[tv.rows]
+        sq = self.problem.samples.weight[tv.rows] * (over ** 2 + under ** 2) / self.problem.samples.per_stage
+        jac[self.problem.layout.n_ctrl_vars:] += np.bincount(stage, sq, minlength=self.problem.layout.n_stages)
+        return TermValue(np.array([h]), jac[None, :], self.rows())
+
+
+class PostureCost(Term):
+    """Distance from a reference motion ``sum_j sum_p w_p ||q(t_jp) - q_ref_jp||^2 dt_j`` [rad^2 s].
+
+    The reference is given per sample (stage, p), so it moves with the stages.
+    """
+
+    name, unit, kind = "posture", "rad^2 s", "cost"
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        w = pr.samples.weight * ev.dt
+        diff = ev.q - pr.reference
+        sq = (diff ** 2).sum(axis=1)
+        jac = ev.chain(rows, 2.0 * diff * w[:, None]).sum(axis=0)
+        jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * sq,
+                                                   minlength=pr.layout.n_stages) / pr.samples.per_stage
+        return TermValue(np.array([w @ sq]), jac[None, :])
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return _coordinate_gauss_newton(ev, ev.basis.N, ev.dq)
+
+
+def _coordinate_gauss_newton(ev: Evaluation, basis: np.ndarray, dcurve: np.ndarray) -> np.ndarray:
+    """``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = curve(t_n)`` (13 per sample).
+
+    ``J_n = [basis_n (x) I_13, d curve_n / d durations]``; exact for quadratic terms at fixed durations.
+    """
+    pr = ev.problem
+    lay = pr.layout
+    c = 2.0 * pr.samples.weight * ev.dt
+    nc, k = lay.n_ctrl, lay.n_coord
+    H = np.zeros((lay.n, lay.n))
+    H[:lay.n_ctrl_vars, :lay.n_ctrl_vars] = np.kron((basis * c[:, None]).T @ basis, np.eye(k))
+    cross = np.einsum("n,ni,nkd->ikd", c, basis, dcurve).reshape(nc * k, -1)
+    H[:lay.n_ctrl_vars, lay.n_ctrl_vars:] = cross
+    H[lay.n_ctrl_vars:, :lay.n_ctrl_vars] = cross.T
+    H[lay.n_ctrl_vars:, lay.n_ctrl_vars:] = np.einsum("n,nkd,nke->de", c, dcurve, dcurve)
+    return H
+
+
+#: The constraint families of a problem, in report order.
+CONSTRAINT_TERMS = (ZMPSupport, NormalForce, StanceHeight, NoSlip, Clearance)
+
+
+class Problem:
+    """The NLP of one scenario: samples, terms, bounds, and their evaluation."""
+
+    def __init__(self, scenario: Scenario, body: Body | None = None, options: Options | None = None,
+                 reference: np.ndarray | None = None) -> None:
+        self.scenario = scenario
+        self.body = body or scenario.body()
+        self.options = options or Options()
+        self.stages = stages(scenario.pattern)
+        self.layout = Layout(len(self.stages), self.options.spans_per_stage, self.body.n_coordinates)
+        self.samples = Samples.build(len(self.stages), self.options.spans_per_stage, scenario.samples_per_stage)
+        self.kin = Kinematics(self.body)
+        self.zmp_model = ZMPModel(self.kin, gravity_vector(scenario.slope), scenario.loads)
+        names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})
+        self.point_slot = {name: i for i, name in enumerate(names)}
+        self.point_rows = np.array([self.kin.index[name] for name in names], int)
+        feet = self.body.foot_points
+        self._trailing = [self.point_slot[feet[st.trailing]] for st in self.stages]
+        self._leading = [self.point_slot[feet[st.leading]] for st in self.stages]
+        self.costs: list[tuple[float, Term]] = []
+        if self.options.stability_weight:
+            self.costs.append((self.options.stability_weight, StabilityCost(self)))
+        if self.options.smoothness_weight:
+            self.costs.append((self.options.smoothness_weight, SmoothnessCost(self)))
+        self.reference = reference
+        if self.options.posture_weight and reference is not None:
+            self.costs.append((self.options.posture_weight, PostureCost(self)))
+        sampled = [cls(self) for cls in CONSTRAINT_TERMS]
+        if self.options.constraint_form == "integral":
+            sampled = [Integral(self, t) for t in sampled]
+        self.constraints: list[Term] = sampled + [Boundary(self)]
+        if scenario.total_time is not None:
+            self.constraints.append(TotalTime(self))
+        self._cache: Evaluation | None = None
+        self._bounds_cache: dict = {}
+
+    # --- evaluation -----------------------------------------------------------------
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        """The shared evaluation at x (cached for the last x)."""
+        if self._cache is None or not np.array_equal(self._cache.x, x):
+            self._cache = Evaluation(self, x)
+        return self._cache
+
+    @property
+    def last_x(self) -> np.ndarray | None:
+        """The design vector evaluated last (None before any evaluation)."""
+        return None if self._cache is None else self._cache.x
+
+    def support_bounds(self, ev: Evaluation):
+        """``xi_m``, ``d xi_m / dq``, ``xi_M``, ``d xi_M / dq`` per sample (Eq. 13)."""
+        st = self.samples.stage
+        slot_lo = np.array(self._trailing)[st]
+        slot_hi = np.array(self._leading)[st]
+        n = np.arange(len(st))
+        p = ev.points
+        return p.pos[n, slot_lo, 0], p.jac[n, slot_lo, 0], p.pos[n, slot_hi, 0], p.jac[n, slot_hi, 0]
+
+    def cost(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Weighted total cost and its gradient (cached with the evaluation)."""
+        ev = self.evaluate(x)
+        if ev.cost_cache is not None:
+            return ev.cost_cache
+        total, grad = 0.0, np.zeros(self.layout.n)
+        for weight, term in self.costs:
+            tv = term.evaluate(ev)
+            total += weight * float(tv.value[0])
+            grad += weight * tv.jac[0]
+        ev.cost_cache = (total, grad)
+        return total, grad
+
+    def cost_hessian(self, x: np.ndarray) -> np.ndarray:
+        """Gauss-Newton (PSD) approximation of the weighted cost's Hessian, shape (n, n)."""
+        ev = self.evaluate(x)
+        H = np.zeros((self.layout.n, self.layout.n))
+        for weight, term in self.costs:
+            H += weight * term.gauss_newton(ev)
+        return H
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on x: joint limits on control points (B-spline convex hull), stage durations."""
+        lay = self.layout
+        lo = np.tile(self.body.lower, lay.n_ctrl)
+        hi = np.tile(self.body.upper, lay.n_ctrl)
+        b = self.scenario.duration_bounds
+        dlo = np.array([b[st.support][0] for st in self.stages])
+        dhi = np.array([b[st.support][1] for st in self.stages])
+        return np.concatenate([lo, dlo]), np.concatenate([hi, dhi])
+
+    def constraint_values(self, x: np.ndarray):
+        """Per constraint term: (term, TermValue, lower, upper); cached with the evaluation."""
+        ev = self.evaluate(x)
+        if ev.constraint_cache is None:
+            ev.constraint_cache = [(t, t.evaluate(ev), *self._bounds_of(t)) for t in self.constraints]
+        return ev.constraint_cache
+
+    def _bounds_of(self, term: Term):
+        if term not in self._bounds_cache:
+            self._bounds_cache[term] = term.bounds()
+        return self._bounds_cache[term]
+
+    def violations(self, x: np.ndarray) -> dict[str, float]:
+        """Largest bound violation of each constraint family, in its unit; and of the bounds on x."""
+        out = {}
+        for term, tv, lo, hi in self.constraint_values(x):
+            out[term.name] = float(np.max(np.maximum(lo - tv.value, 0) + np.maximum(tv.value - hi, 0),
+                                          initial=0.0))
+        blo, bhi = self.bounds()
+        out["bounds"] = float(np.max(np.maximum(blo - x, 0) + np.maximum(x - bhi, 0), initial=0.0))
+        return out
+
+    def violations_by_stage(self, x: np.ndarray) -> dict[str, list[float]]:
+        """Largest violation of each constraint family in each stage, in its unit."""
+        out = {}
+        for term, tv, lo, hi in self.constraint_values(x):
+            v = np.maximum(lo - tv.value, 0) + np.maximum(tv.value - hi, 0)
+            stage = self.samples.stage[tv.rows]
+            per = np.zeros(self.layout.n_stages)
+            np.maximum.at(per, stage, v)
+            out[term.name] = per.tolist()
+        return out

@@ -1,0 +1,378 @@
+"""A generic initial guess computed from the scenario: a gait template fitted to the spline basis.
+
+Never a stored solution.  The template
+
+1. places the feet per the stepping pattern (``stepping.footsteps``), with a
+   common step length and origin fitted by least squares to the boundary
+   targets (a weak prior on the step length keeps it well posed);
+2. rolls each stance foot heel-to-toe (toe up at heel strike, flat, heel up
+   at push-off) and moves swing feet on smooth arcs;
+3. inclines the whole body (pelvis ahead of the feet, trunk leaning by the
+   same angle) until the static ZMP, with the applied loads and the slope,
+   lies mid-support on average, then moves the centre of mass so that the
+   linear-inverted-pendulum ZMP ``x_c - (h / g) x_c''`` follows a reference
+   that runs through each stage's support and passes, at every stage change,
+   the one foot point the two stages share;
+4. sets the pelvis as high as the stance legs reach, solves both legs (and
+   both arms, for hand targets) by two-link inverse kinematics, swings the
+   arms against the legs otherwise;
+5. fits the spline control points to it by least squares.
+
+It assumes limbs that are straight in the neutral pose (true of ``human13``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from pipeline.body import Body
+from pipeline.bspline import basis_samples
+from pipeline.formulation import Layout
+from pipeline.kinematics import Kinematics
+from pipeline.scenario import Scenario
+from pipeline.stepping import FOOT_OF, footsteps, stages
+from pipeline.zmp import ZMPModel, gravity_vector
+
+#: Template parameters (documented in the README).
+LANDING_FOOT_ANGLE = 0.20      # toe up at heel strike [rad]
+PUSHOFF_FOOT_ANGLE = -0.35     # heel up at toe-off [rad]
+SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path [m]
+LEG_REACH = 0.99               # fraction of the leg length a stance leg is stretched to
+NOMINAL_STEP = 0.30            # step length prior [fraction of body height]
+NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45}    # s, scaled to a fixed total time
+ARM_SWING = 0.3                # arm swing against the thigh [rad/rad]
+ELBOW_FLEXION = 0.3            # rad
+REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
+FIT_SAMPLES_PER_SPAN = 12
+HANDS = ("r_hand", "l_hand")
+
+
+def initial_durations(scenario: Scenario) -> np.ndarray:
+    """Stage durations [s]: natural ones, scaled uniformly (within bounds) to a fixed total time."""
+    kinds = [st.support for st in stages(scenario.pattern)]
+    nominal = np.array([NOMINAL_DURATION[k] for k in kinds])
+    lo = np.array([scenario.duration_bounds[k][0] for k in kinds])
+    hi = np.array([scenario.duration_bounds[k][1] for k in kinds])
+    if scenario.total_time is None:
+        return np.clip(nominal, lo, hi)
+    scale = brentq(lambda c: np.clip(c * nominal, lo, hi).sum() - scenario.total_time, 1e-6, 1e3)
+    return np.clip(scale * nominal, lo, hi)
+
+
+def _rot(phi: float) -> np.ndarray:
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def _smoothstep(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+
+
+def two_link(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: float) -> tuple[float, float]:
+    """Absolute angles (from the downward vertical, CCW) of a two-link chain reaching ``target``.
+
+    ``bend = +1`` puts the middle joint ahead of the base-target line (a knee),
+    ``-1`` behind it (an elbow).  Out of reach, the chain points at the target.
+    """
+    d_vec = target - base
+    d = float(np.clip(np.linalg.norm(d_vec), abs(l1 - l2) + 1e-9, (l1 + l2) * (1 - 1e-9)))
+    psi = np.arctan2(d_vec[0], -d_vec[1])
+    gamma = np.arccos(np.clip((l1 ** 2 + d ** 2 - l2 ** 2) / (2 * l1 * d), -1.0, 1.0))
+    a1 = psi + bend * gamma
+    mid = base + l1 * np.array([np.sin(a1), -np.cos(a1)])
+    e = target - mid
+    a2 = np.arctan2(e[0], -e[1]) if np.linalg.norm(e) > 1e-12 else a1
+    return float(a1), float(a2)
+
+
+@dataclass
+class _Geometry:
+    """Limb lengths and foot points of a body [m]."""
+
+    thigh: float
+    shank: float
+    upper_arm: float
+    forearm: float
+    heel: np.ndarray
+    toe: np.ndarray
+    trunk: float
+
+    @classmethod
+    def of(cls, body: Body) -> _Geometry:
+        def length(point):
+            return float(np.linalg.norm(body.local_point(point)))
+        return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
+                   body.local_point("r_heel"), body.local_point("r_toe"), length("shoulder"))
+
+
+class Template:
+    """The gait template of a scenario as a function of time (see the module docstring)."""
+
+    def __init__(self, scenario: Scenario, body: Body, durations: np.ndarray) -> None:
+        self.scenario, self.body = scenario, body
+        self.geo = _Geometry.of(body)
+        self.kin = Kinematics(body)
+        self.stages = stages(scenario.pattern)
+        self.durations = np.asarray(durations, float)
+        self.times = np.concatenate([[0.0], np.cumsum(self.durations)])
+        self.steps = footsteps(scenario.pattern)
+        self.foot_len = float(self.geo.toe[0] - self.geo.heel[0])
+        self.world_down = -scenario.slope           # angle of the plumb line in the ground frame
+        self.zmp_model = ZMPModel(self.kin, gravity_vector(scenario.slope), scenario.loads)
+        self.leg = self.geo.thigh + self.geo.shank
+        self.origin, self.step = 0.0, NOMINAL_STEP * body.height
+        self.lean = 0.0
+        self._path = None
+        self._foot_cache: dict = {}
+        self._place_feet()
+        self._balance()
+
+    # --- feet ---------------------------------------------------------------------------
+    def _stage(self, t: float) -> int:
+        return min(max(int(np.searchsorted(self.times, t, side="right")) - 1, 0), len(self.stages) - 1)
+
+    def _heel(self, order: int) -> float:
+        return self.origin + self.step * order
+
+    def foot(self, side: str, t: float) -> tuple[np.ndarray, float]:
+        """Ankle position [m] and foot angle [rad] of foot ``side`` ('l' or 'r') at time ``t``."""
+        key = (side, float(t), self.origin, self.step)
+        if key not in self._foot_cache:
+            self._foot_cache[key] = self._foot(side, float(t))
+        return self._foot_cache[key]
+
+    def _foot(self, side: str, t: float) -> tuple[np.ndarray, float]:
+        j = self._stage(t)
+        u = (t - self.times[j]) / self.durations[j]
+        mine = [s for s in self.steps if s.foot == side]
+        here = [s for s in mine if s.first <= j <= s.last]
+        if here:
+            heel_x = self._heel(here[0].order)
+            down = {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side}
+            if down == {"H", "T"}:
+                return np.array([heel_x, 0.0]) - self.geo.heel, 0.0
+            if down == {"H"}:
+                phi = LANDING_FOOT_ANGLE * (1.0 - _smoothstep(u))
+                return np.array([heel_x, 0.0]) - _rot(phi) @ self.geo.heel, phi
+            phi = PUSHOFF_FOOT_ANGLE * _smoothstep(u)
+            return np.array([heel_x + self.foot_len, 0.0]) - _rot(phi) @ self.geo.toe, phi
+        before = [s for s in mine if s.last < j]
+        after = [s for s in mine if s.first > j]
+        order_before = before[-1].order if before else after[0].order - 2
+        order_after = after[0].order if after else before[-1].order + 2
+        t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
+        t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
+        lift = np.array([self._heel(order_before) + self.foot_len, 0.0]) - _rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe
+        land = np.array([self._heel(order_after), 0.0]) - _rot(LANDING_FOOT_ANGLE) @ self.geo.heel
+        v = (t - t_lift) / (t_land - t_lift)
+        s = _smoothstep(v)
+        ankle = lift + s * (land - lift) + np.array([0.0, SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2])
+        return ankle, PUSHOFF_FOOT_ANGLE + s * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+
+    def foot_point(self, point: str, t: float) -> np.ndarray:
+        """Position of a foot point (``l_heel`` etc.) at time t [m]."""
+        side, what = point.split("_")
+        ankle, phi = self.foot(side, t)
+        return ankle + _rot(phi) @ (self.geo.heel if what == "heel" else self.geo.toe)
+
+    def support_centre(self, t: float) -> float:
+        st = self.stages[self._stage(t)]
+        feet = self.body.foot_points
+        return 0.5 * (self.foot_point(feet[st.trailing], t)[0] + self.foot_point(feet[st.leading], t)[0])
+
+    def _pelvis_line(self) -> tuple[float, float]:
+        """Constant-speed pelvis path through the stage-middle support centres: (x at 0 [m], speed [m/s])."""
+        mids = 0.5 * (self.times[:-1] + self.times[1:])
+        centres = np.array([self.support_centre(t) for t in mids])
+        if len(mids) == 1:
+            return float(centres[0]), 0.0
+        speed, x0 = np.polyfit(mids, centres, 1)
+        return float(x0), float(speed)
+
+    def _place_feet(self) -> None:
+        """Fit origin and step length to the boundary targets (weighted least squares)."""
+        feet = set(self.body.foot_points.values())
+        rows, rhs = [], []
+
+        def affine(fun):
+            keep = self.origin, self.step
+            values = []
+            for origin, step in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)):
+                self.origin, self.step = origin, step
+                values.append(fun())
+            self.origin, self.step = keep
+            c = values[0]
+            return values[1] - c, values[2] - c, c
+
+        for bc in self.scenario.boundary:
+            if bc.x is None:
+                continue
+            t = 0.0 if bc.at == "start" else self.times[-1]
+            if bc.point in feet:
+                a, b, c = affine(lambda p=bc.point, t=t: self.foot_point(p, t)[0])
+                weight = 1.0
+            else:
+                reach = REACH_FRACTION * (self.geo.upper_arm + self.geo.forearm)
+                a, b, c = affine(lambda t=t: (lambda x0, v: x0 + v * t)(*self._pelvis_line()))
+                c += reach if bc.point in HANDS else 0.0
+                weight = 0.5
+            rows.append(weight * np.array([a, b]))
+            rhs.append(weight * (bc.x - c))
+        rows += [np.array([0.0, 0.05]), np.array([0.01, 0.0])]
+        rhs += [0.05 * NOMINAL_STEP * self.body.height, 0.0]
+        sol, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
+        self.origin, self.step = float(sol[0]), float(sol[1])
+
+    # --- whole body ---------------------------------------------------------------------
+    def _pelvis_height(self, x_pelvis: float, t: float) -> float:
+        """As high as the stance legs reach at time t (to LEG_REACH of their length)."""
+        heights = []
+        down = {FOOT_OF[p] for p in self.stages[self._stage(t)].contact}
+        for side in sorted(down):
+            ankle, _ = self.foot(side, t)
+            reach = LEG_REACH * self.leg
+            dx = min(abs(x_pelvis - ankle[0]), 0.99 * reach)
+            heights.append(ankle[1] + np.sqrt(reach ** 2 - dx ** 2))
+        return float(min(heights))
+
+    def _pelvis_x(self, t: float) -> float:
+        if self._path is None:
+            x0, speed = self._pelvis_line()
+            return x0 + speed * t + (self.leg + abs(self.geo.heel[1])) * np.tan(self.lean)
+        return float(np.interp(t, *self._path))
+
+    def pose(self, t: float) -> np.ndarray:
+        """Generalized coordinates q (13,) of the template at time t."""
+        body = self.body
+        x_p = self._pelvis_x(t)
+        times = np.clip(t + np.linspace(-0.1, 0.1, 9), 0.0, self.times[-1])
+        reach = [self._pelvis_height(self._pelvis_x(s), s) for s in times]
+        y_p = min(float(np.mean(reach)), reach[len(reach) // 2])
+        trunk = self.world_down - self.lean
+        q = np.zeros(body.n_coordinates)
+        q[body.coordinate_index("pelvis_x")] = x_p
+        q[body.coordinate_index("pelvis_y")] = y_p
+        q[body.coordinate_index("trunk")] = trunk
+        hip = np.array([x_p, y_p])
+        thigh_angles = {}
+        for side in ("r", "l"):
+            ankle, phi = self.foot(side, t)
+            a1, a2 = two_link(hip, ankle, self.geo.thigh, self.geo.shank, +1.0)
+            thigh_angles[side] = a1
+            q[body.coordinate_index(f"{side}_hip")] = a1 - trunk
+            q[body.coordinate_index(f"{side}_knee")] = a2 - a1
+            q[body.coordinate_index(f"{side}_ankle")] = phi - a2
+        shoulder = hip + self.geo.trunk * np.array([-np.sin(trunk), np.cos(trunk)])
+        mean_thigh = 0.5 * (thigh_angles["r"] + thigh_angles["l"])
+        for side in ("r", "l"):
+            target = self._hand_target(f"{side}_hand", t)
+            if target is not None:
+                a1, a2 = two_link(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
+            else:
+                a1 = self.world_down - ARM_SWING * (thigh_angles[side] - mean_thigh)
+                a2 = a1 + ELBOW_FLEXION
+            q[body.coordinate_index(f"{side}_shoulder")] = a1 - trunk
+            q[body.coordinate_index(f"{side}_elbow")] = a2 - a1
+        return q
+
+    def _hand_target(self, hand: str, t: float) -> np.ndarray | None:
+        """A hand's boundary target at the start/end, blended linearly in between [m]."""
+        targets = {bc.at: bc for bc in self.scenario.boundary if bc.point == hand and bc.x is not None
+                   and bc.y is not None}
+        if not targets:
+            return None
+        start, end = targets.get("start"), targets.get("end")
+        start, end = start or end, end or start
+        u = t / self.times[-1]
+        return (1 - u) * np.array([start.x, start.y]) + u * np.array([end.x, end.y])
+
+    def _static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Static ZMP, CoM and pelvis x of the template poses at ``times`` [m]."""
+        q = np.array([self.pose(t) for t in times])
+        zero = np.zeros_like(q)
+        zmp = self.zmp_model.evaluate(q, zero, zero).x
+        com = self.kin.center_of_mass(q)
+        return zmp, com, q[:, self.body.coordinate_index("pelvis_x")]
+
+    def _balance(self) -> None:
+        """Lean the whole body so the mean static ZMP is mid-support; then the LIPM pelvis path."""
+        self._path = None
+        mids = 0.5 * (self.times[:-1] + self.times[1:])
+        centres = np.array([self.support_centre(t) for t in mids])
+
+        def offset(lean):
+            self.lean = lean
+            return float(np.mean(self._static(mids)[0] - centres))
+
+        grid = np.linspace(-0.5, 1.2, 18)
+        values = np.array([offset(g) for g in grid])
+        i = int(np.argmin(np.abs(values)))
+        lean = grid[i]
+        for j in (i - 1, i):
+            if 0 <= j < len(grid) - 1 and np.sign(values[j]) != np.sign(values[j + 1]):
+                lean = brentq(offset, grid[j], grid[j + 1], xtol=1e-6)
+                break
+        self.lean = float(lean)
+        self._path = self._lipm_path()
+
+    def _zmp_reference(self, t: np.ndarray) -> np.ndarray:
+        """Piecewise-linear ZMP reference [m]: mid-support at the ends, the shared point at stage changes."""
+        feet = self.body.foot_points
+        knots = [self.support_centre(0.0)]
+        for j in range(len(self.stages) - 1):
+            shared = set(self.stages[j].contact) & set(self.stages[j + 1].contact)
+            t_j = self.times[j + 1]
+            if len(shared) == 1:
+                knots.append(self.foot_point(feet[shared.pop()], t_j)[0])
+            else:
+                knots.append(self.support_centre(t_j))
+        knots.append(self.support_centre(self.times[-1]))
+        return np.interp(t, self.times, knots)
+
+    def _lipm_path(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pelvis x on a grid from ``c - (h/g) c'' = p - delta`` with end speeds of the reference."""
+        n = max(int(self.times[-1] / 0.01), 20)
+        t = np.linspace(0.0, self.times[-1], n + 1)
+        dt = t[1] - t[0]
+        zmp, com, pelvis = self._static(t)
+        q = np.array([self.pose(s) for s in t])
+        height = float(np.mean(self.kin.center_of_mass(q)[:, 1]))
+        g = float(-self.zmp_model.gravity[1])
+        delta = zmp - com[:, 0]                      # static ZMP relative to the CoM
+        p = self._zmp_reference(t) - delta
+        speed = (p[-1] - p[0]) / t[-1]
+        a = height / g / dt ** 2
+        A = np.zeros((n + 1, n + 1))
+        rhs = p.copy()
+        for k in range(1, n):
+            A[k, k - 1], A[k, k], A[k, k + 1] = -a, 1 + 2 * a, -a
+        A[0, 0], A[0, 1], rhs[0] = -1.0 / dt, 1.0 / dt, speed
+        A[n, n - 1], A[n, n], rhs[n] = -1.0 / dt, 1.0 / dt, speed
+        c = np.linalg.solve(A, rhs)
+        return t, c - (com[:, 0] - pelvis)
+
+
+def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndarray,
+                  upper: np.ndarray) -> tuple[np.ndarray, Template]:
+    """Design vector of the template fitted to the spline basis, within the bounds ``lower``/``upper``."""
+    durations = initial_durations(scenario)
+    template = Template(scenario, body, durations)
+    knots, dknots = layout.knots(durations)
+    n_spans = layout.n_spans
+    span = np.repeat(np.arange(3, 3 + n_spans), FIT_SAMPLES_PER_SPAN)
+    frac = np.tile(np.linspace(0.0, 1.0, FIT_SAMPLES_PER_SPAN), n_spans)
+    basis = basis_samples(knots, dknots, span, frac)
+    poses = np.array([template.pose(t) for t in basis.t])
+    ctrl, *_ = np.linalg.lstsq(basis.N, poses, rcond=None)
+    x = layout.join(ctrl, durations)
+    return np.clip(x, lower, upper), template
+
+
+def reference_poses(template: Template, samples) -> np.ndarray:
+    """Template poses at each sample's stage fraction (n_samples, 13): the posture reference."""
+    t = template.times[samples.stage] + samples.p / samples.per_stage * template.durations[samples.stage]
+    return np.array([template.pose(s) for s in t])

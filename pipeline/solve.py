@@ -1,0 +1,437 @@
+"""Optimizer backends behind one interface: scipy SLSQP and nlopt LD_SLSQP.
+
+Constraints are scaled per family (``SCALES``) so that one unit of scaled
+violation is a physically small error; the objective is scaled by its
+magnitude at the start.  The best point seen (feasible first, then lowest
+cost) is kept, so an interrupted or failed run still returns it.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.formulation import Problem
+
+BACKENDS = ("scipy-slsqp", "nlopt-slsqp", "ipopt")
+
+#: Constraint scale per family [its unit]: a scaled violation of 1 is this much.
+SCALES = {"zmp_support": 0.01, "normal_force": 100.0, "stance_height": 1e-3, "no_slip": 1e-2,
+          "clearance": 1e-2, "boundary": 1e-3, "total_time": 1e-2}
+#: A solution is feasible when every family's violation is at most this [its unit].
+FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "stance_height": 1e-4, "no_slip": 1e-3,
+               "clearance": 1e-4, "boundary": 1e-4, "total_time": 1e-6, "bounds": 1e-9}
+
+
+class Status(enum.StrEnum):
+    CONVERGED = "converged"
+    INFEASIBLE = "infeasible"
+    ITERATION_LIMIT = "iteration_limit"
+    FAILED = "failed"
+    INTERRUPTED = "interrupted"
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One line of the progress log."""
+
+    iteration: int
+    cost: float
+    max_violation: float        # largest scaled violation (1 = one SCALES unit)
+    wall_time_s: float
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one solve, like scipy's OptimizeResult."""
+
+    x: np.ndarray
+    status: Status
+    cost: float
+    violations: dict
+    iterations: int
+    evaluations: int
+    wall_time_s: float
+    message: str = ""
+    log: list = field(default_factory=list)
+
+    @property
+    def converged(self) -> bool:
+        return self.status is Status.CONVERGED
+
+
+def scaled_violation(violations: dict) -> float:
+    """Largest violation relative to its feasibility tolerance (<= 1 is feasible)."""
+    return max(v / FEASIBILITY.get(k, 1e-6) for k, v in violations.items())
+
+
+class _Scaled:
+    """The problem as a scaled NLP: f(x), c_eq(x) = 0, c_in(x) >= 0, with Jacobians."""
+
+    def __init__(self, problem: Problem, x0: np.ndarray) -> None:
+        self.problem = problem
+        rows_eq, rows_in = [], []
+        for term in problem.constraints:
+            lo, hi = term.bounds()
+            s = SCALES.get(term.name.replace("_integral", ""), 1.0)
+            if term.name.endswith("_integral"):
+                s = s * s
+            eq = lo == hi
+            rows_eq.append((term, np.flatnonzero(eq), s))
+            rows_in.append((term, np.flatnonzero(~eq & np.isfinite(lo)), np.flatnonzero(~eq & np.isfinite(hi)), s))
+        self.rows_eq, self.rows_in = rows_eq, rows_in
+        f0, _ = problem.cost(x0)
+        self.f_scale = 1.0 / max(abs(f0), 1e-3)
+        self.evaluations = 0
+
+    def _terms(self, x):
+        return {t.name: (t, tv, lo, hi) for t, tv, lo, hi in self.problem.constraint_values(x)}
+
+    def f(self, x):
+        self.evaluations += 1
+        f, g = self.problem.cost(x)
+        return f * self.f_scale, g * self.f_scale
+
+    def eq(self, x):
+        vals = self._terms(x)
+        out_v, out_j = [], []
+        for term, idx, s in self.rows_eq:
+            _, tv, lo, _ = vals[term.name]
+            out_v.append((tv.value[idx] - lo[idx]) / s)
+            out_j.append(tv.jac[idx] / s)
+        return np.concatenate(out_v), np.vstack(out_j)
+
+    def ineq(self, x):
+        vals = self._terms(x)
+        out_v, out_j = [], []
+        for term, ilo, ihi, s in self.rows_in:
+            _, tv, lo, hi = vals[term.name]
+            out_v += [(tv.value[ilo] - lo[ilo]) / s, (hi[ihi] - tv.value[ihi]) / s]
+            out_j += [tv.jac[ilo] / s, -tv.jac[ihi] / s]
+        return np.concatenate(out_v), np.vstack(out_j)
+
+
+class _Tracker:
+    """Keeps the best point, writes the progress log, and notices a Ctrl-C (SIGINT)."""
+
+    def __init__(self, problem: Problem, log: Callable[[IterationRecord], None] | None) -> None:
+        self.problem, self.log_fn = problem, log
+        self.start = time.perf_counter()
+        self.best_x, self.best_key = None, None
+        self.records: list[IterationRecord] = []
+        self.interrupted = False
+
+    def visit(self, x: np.ndarray, iteration: int) -> None:
+        cost = self.problem.cost(x)[0]
+        viol = scaled_violation(self.problem.violations(x))
+        key = (max(viol, 1.0), cost)
+        if self.best_key is None or key < self.best_key:
+            self.best_x, self.best_key = np.array(x, copy=True), key
+        rec = IterationRecord(iteration, cost, viol, time.perf_counter() - self.start)
+        self.records.append(rec)
+        if self.log_fn is not None:
+            self.log_fn(rec)
+
+
+def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iterations: int = 500,
+          tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None) -> SolveResult:
+    """Minimize the problem's cost subject to its constraints from x0.
+
+    A SIGINT during the solve stops it cleanly: the result then has status
+    ``interrupted`` and the best point found so far.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}")
+    nlp = _Scaled(problem, x0)
+    lo, hi = problem.bounds()
+    x0 = np.clip(x0, lo, hi)
+    tracker = _Tracker(problem, log)
+    tracker.visit(x0, 0)
+    t0 = time.perf_counter()
+    runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": _ipopt}[backend]
+    previous = _catch_sigint(tracker)
+    try:
+        x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker)
+        tracker.visit(np.clip(x, lo, hi), iterations)
+    except KeyboardInterrupt:
+        tracker.interrupted = True
+        ok, iterations, message, limit = False, len(tracker.records) - 1, "interrupted", False
+    finally:
+        _restore_sigint(previous)
+    x = tracker.best_x
+    viol = problem.violations(x)
+    feasible = scaled_violation(viol) <= 1.0
+    if tracker.interrupted:
+        status, message = Status.INTERRUPTED, "interrupted by the user (SIGINT)"
+    elif feasible and ok:
+        status = Status.CONVERGED
+    elif limit:
+        status = Status.ITERATION_LIMIT
+    elif not feasible:
+        status = Status.INFEASIBLE
+    else:
+        status = Status.FAILED
+    return SolveResult(x=x, status=status, cost=problem.cost(x)[0], violations=viol, iterations=iterations,
+                       evaluations=nlp.evaluations, wall_time_s=time.perf_counter() - t0, message=message,
+                       log=tracker.records)
+
+
+def _catch_sigint(tracker: _Tracker):
+    """Turn SIGINT into a flag the backends poll (only in the main thread)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        tracker.interrupted = True
+
+    return signal.signal(signal.SIGINT, handler)
+
+
+def _restore_sigint(previous) -> None:
+    import signal
+
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _scipy(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
+    from scipy.optimize import Bounds, minimize
+
+    count = [0]
+
+    def callback(xk):
+        count[0] += 1
+        tracker.visit(xk, count[0])
+        if tracker.interrupted:
+            raise StopIteration
+
+    cons = [{"type": "eq", "fun": lambda x: nlp.eq(x)[0], "jac": lambda x: nlp.eq(x)[1]},
+            {"type": "ineq", "fun": lambda x: nlp.ineq(x)[0], "jac": lambda x: nlp.ineq(x)[1]}]
+    lo_b = np.where(np.isfinite(lo), lo, -np.inf)
+    hi_b = np.where(np.isfinite(hi), hi, np.inf)
+    res = minimize(nlp.f, x0, jac=True, method="SLSQP", bounds=Bounds(lo_b, hi_b), constraints=cons,
+                   callback=callback, options={"maxiter": max_iterations, "ftol": tolerance})
+    limit = res.status == 9
+    return res.x, bool(res.success), int(res.nit), str(res.message), limit
+
+
+def _nlopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
+    import nlopt
+
+    n = len(x0)
+    opt = nlopt.opt(nlopt.LD_SLSQP, n)
+    count = [0]
+
+    def objective(x, grad):
+        f, g = nlp.f(x)
+        if grad.size:
+            grad[:] = g
+        count[0] += 1
+        if count[0] % 5 == 0:
+            tracker.visit(x, count[0])
+        if tracker.interrupted:
+            opt.force_stop()
+        return float(f)
+
+    def eq(result, x, grad):
+        v, j = nlp.eq(x)
+        result[:] = v
+        if grad.size:
+            grad[:] = j
+
+    def ineq(result, x, grad):              # nlopt wants c(x) <= 0
+        v, j = nlp.ineq(x)
+        result[:] = -v
+        if grad.size:
+            grad[:] = -j
+
+    m_eq = len(nlp.eq(x0)[0])
+    m_in = len(nlp.ineq(x0)[0])
+    opt.set_min_objective(objective)
+    if m_eq:
+        opt.add_equality_mconstraint(eq, np.full(m_eq, 1e-3))
+    if m_in:
+        opt.add_inequality_mconstraint(ineq, np.full(m_in, 1e-3))
+    opt.set_lower_bounds(np.where(np.isfinite(lo), lo, -1e20))
+    opt.set_upper_bounds(np.where(np.isfinite(hi), hi, 1e20))
+    opt.set_maxeval(max_iterations)
+    opt.set_ftol_rel(tolerance)
+    try:
+        x = opt.optimize(x0)
+        code = opt.last_optimize_result()
+    except nlopt.RoundoffLimited:
+        x, code = tracker.best_x, nlopt.ROUNDOFF_LIMITED
+    except nlopt.ForcedStop:
+        x, code = tracker.best_x, nlopt.FORCED_STOP
+    except (RuntimeError, ValueError) as exc:
+        return tracker.best_x, False, count[0], f"nlopt: {exc}", False
+    ok = code > 0 and code != nlopt.MAXEVAL_REACHED
+    return x, ok, count[0], f"nlopt result code {code}", code == nlopt.MAXEVAL_REACHED
+
+
+def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
+    """Sparsity of the constraint Jacobian: a sample's rows touch its 4 control points and the durations."""
+    lay = problem.layout
+    spans = problem.samples.span
+    dur = np.arange(lay.n_ctrl_vars, lay.n)
+    rows, cols, blocks, offset = [], [], [], 0
+    for term in problem.constraints:
+        term_rows = term.rows()
+        dense = getattr(term, "dense", False)
+        for r, sample in enumerate(term_rows):
+            if dense:
+                c = np.arange(lay.n)
+            else:
+                first = spans[sample] - 3
+                c = np.concatenate([np.arange(first * lay.n_coord, (first + 4) * lay.n_coord), dur])
+            rows.append(np.full(len(c), offset + r))
+            cols.append(c)
+        blocks.append((term, offset, len(term_rows)))
+        offset += len(term_rows)
+    return np.concatenate(rows), np.concatenate(cols), blocks
+
+
+def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_newton=True):
+    import cyipopt
+
+    problem = nlp.problem
+    rows, cols, blocks = _structure(problem)
+    cl, cu, scale = [], [], []
+    for term, _, _ in blocks:
+        tlo, thi = term.bounds()
+        s = SCALES.get(term.name.replace("_integral", ""), 1.0)
+        s = s * s if term.name.endswith("_integral") else s
+        cl.append(tlo / s)
+        cu.append(thi / s)
+        scale.append(np.full(len(tlo), s))
+    cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
+    count = [0]
+    tril = np.tril_indices(len(x0))
+    hessian_mode = "exact" if gauss_newton else "limited-memory"
+
+    class _NLP:
+        def objective(self, x):
+            return nlp.f(x)[0]
+
+        def gradient(self, x):
+            return nlp.f(x)[1]
+
+        def constraints(self, x):
+            return np.concatenate([tv.value for _, tv, _, _ in problem.constraint_values(x)]) / scale
+
+        def jacobian(self, x):
+            jac = np.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)])
+            return jac[rows, cols] / scale[rows]
+
+        def jacobianstructure(self):
+            return rows, cols
+
+        def hessianstructure(self):
+            return tril
+
+        def hessian(self, x, lagrange, obj_factor):
+            return obj_factor * nlp.f_scale * problem.cost_hessian(x)[tril]
+
+        def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                         regularization_size, alpha_du, alpha_pr, ls_trials):
+            count[0] = iter_count
+            if problem.last_x is not None and iter_count > 0:
+                tracker.visit(problem.last_x, iter_count)
+            return not tracker.interrupted
+
+    big = 1e19
+    solver = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=_NLP(),
+                             lb=np.where(np.isfinite(lo), lo, -big), ub=np.where(np.isfinite(hi), hi, big),
+                             cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
+    for key, value in (("hessian_approximation", hessian_mode), ("print_level", 0),
+                       ("max_iter", int(max_iterations)), ("tol", float(tolerance)),
+                       ("constr_viol_tol", 0.5), ("acceptable_tol", 1e-2), ("acceptable_iter", 10),
+                       ("acceptable_constr_viol_tol", 0.5), ("acceptable_obj_change_tol", 1e-4),
+                       ("mu_strategy", "adaptive"), ("bound_relax_factor", 0.0), ("sb", "yes")):
+        solver.add_option(key, value)
+    x, info = solver.solve(np.asarray(x0, float))
+    status = info["status"]
+    tracker.visit(x, count[0])
+    ok = status in (0, 1)
+    if status == 5:                          # user requested stop (SIGINT)
+        tracker.interrupted = True
+    return x, ok, count[0], info["status_msg"].decode() if isinstance(info["status_msg"], bytes) \
+        else str(info["status_msg"]), status == -1
+
+
+def restore(problem: Problem, x0: np.ndarray, families: tuple[str, ...], anchor_weight: float = 1e-2,
+            max_iterations: int = 100, fixed_durations: bool = True,
+            targets: tuple[str, ...] = ()) -> tuple[np.ndarray, int]:
+    """Least-squares restoration: move x0 to satisfy the constraint families named, staying near x0.
+
+    Minimizes ``sum (violation / scale)^2 + anchor_weight^2 ||x - x0||^2`` over
+    the control points (and the durations unless ``fixed_durations``) by
+    Levenberg-Marquardt steps clipped to the bounds.  Used as
+    the first continuation steps (kinematic feasibility, then the ZMP).
+    Returns the new x and the number of iterations.
+    """
+    lay = problem.layout
+    free = np.arange(lay.n_ctrl_vars if fixed_durations else lay.n)
+    lo, hi = problem.bounds()
+    lo_f, hi_f = lo[free], hi[free]
+    x_start = np.clip(x0, lo, hi)
+    gap = 1e-9 * np.where(np.isfinite(hi_f - lo_f), hi_f - lo_f, 1.0)
+    inside = np.clip(x_start[free], lo_f + gap, hi_f - gap)
+    terms = [t for t in problem.constraints if t.name in families]
+
+    def full(z):
+        x = x_start.copy()
+        x[free] = z
+        return x
+
+    def residual_and_jac(z):
+        x = full(z)
+        ev = problem.evaluate(x)
+        res, jac = [anchor_weight * (z - inside)], [anchor_weight * np.eye(len(z))]
+        for term in terms:
+            tv = term.evaluate(ev)
+            tlo, thi = term.bounds()
+            s = SCALES.get(term.name, 1.0)
+            if term.name in targets:              # aim at the middle of the band: smooth residual
+                v = (tv.value - 0.5 * (tlo + thi)) / s
+                j = tv.jac[:, free] / s
+            else:
+                under, over = tv.value < tlo, tv.value > thi
+                v = np.where(under, tv.value - tlo, np.where(over, tv.value - thi, 0.0)) / s
+                j = np.where((under | over)[:, None], tv.jac[:, free], 0.0) / s
+            res.append(v)
+            jac.append(j)
+        return np.concatenate(res), np.vstack(jac)
+
+    z, lam = inside.copy(), 1e-3
+    r, J = residual_and_jac(z)
+    cost = r @ r
+    evaluations = 1
+    for _ in range(max_iterations):
+        g = J.T @ r
+        H = J.T @ J
+        diag = np.maximum(np.diag(H), 1e-12)
+        while evaluations < max_iterations:
+            step = np.linalg.solve(H + lam * np.diag(diag), -g)
+            z_new = np.clip(z + step, lo_f, hi_f)
+            r_new, J_new = residual_and_jac(z_new)
+            evaluations += 1
+            cost_new = r_new @ r_new
+            if cost_new < cost:
+                lam = max(lam / 3.0, 1e-9)
+                break
+            lam *= 4.0
+        else:
+            break
+        improvement = cost - cost_new
+        z, r, J, cost = z_new, r_new, J_new, cost_new
+        if improvement <= 1e-10 * max(cost, 1e-12) or cost < 1e-12:
+            break
+    return full(z), evaluations

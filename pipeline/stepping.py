@@ -1,0 +1,114 @@
+"""Stepping pattern control (paper Eq. 11-13, Table 2, SPEC section 5).
+
+A stage type names the foot points on the ground; its trailing and leading
+points bound the base of support ``xi_m = x(eta_T) <= x_ZMP <= xi_M = x(eta_L)``.
+The pattern (a sequence of stage types) is scenario data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: stage type -> (points on the ground, trailing point, leading point); LH = left heel etc.
+STAGES = {
+    "LDS": (("LH", "RT"), "RT", "LH"),
+    "LSS": (("LH", "LT"), "LH", "LT"),
+    "RDS": (("LT", "RH"), "LT", "RH"),
+    "RSS": (("RH", "RT"), "RH", "RT"),
+}
+FOOT_POINTS = ("LH", "LT", "RH", "RT")
+FOOT_OF = {"LH": "l", "LT": "l", "RH": "r", "RT": "r"}
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the pattern.
+
+    Attributes
+    ----------
+    index : int
+        Position in the pattern.
+    kind : str
+        ``LDS``, ``LSS``, ``RDS`` or ``RSS``.
+    contact : tuple of str
+        Foot points on the ground (``Psi_C``, Eq. 11).
+    free : tuple of str
+        Foot points off the ground (``Psi_F``, Eq. 20).
+    trailing, leading : str
+        ``eta_T`` and ``eta_L`` (Eq. 12).
+    no_slip : tuple of str
+        Points whose x velocity is constrained to zero (Eq. 19).  When a
+        foot is flat (heel and toe down) only its heel is listed: with both
+        heights zero the toe's x velocity equals the heel's, so a second
+        constraint would be exactly redundant.
+    """
+
+    index: int
+    kind: str
+    contact: tuple[str, ...]
+    free: tuple[str, ...]
+    trailing: str
+    leading: str
+    no_slip: tuple[str, ...]
+
+    @property
+    def support(self) -> str:
+        """``"DS"`` (double support) or ``"SS"`` (single support)."""
+        return self.kind[1:]
+
+
+def stages(pattern: tuple[str, ...] | list[str]) -> tuple[Stage, ...]:
+    """The stages of a stepping pattern."""
+    out = []
+    for i, kind in enumerate(pattern):
+        contact, trailing, leading = STAGES[kind]
+        free = tuple(p for p in FOOT_POINTS if p not in contact)
+        no_slip = tuple(p for p in contact
+                        if not (p.endswith("T") and p[0] + "H" in contact))
+        out.append(Stage(i, kind, contact, free, trailing, leading, no_slip))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """One placement of a foot: the consecutive stages in which any of its points is down.
+
+    ``first``/``last`` are stage indices (inclusive); ``order`` is its rank in
+    the sequence of placements along the path (0 = the hindmost).
+    """
+
+    foot: str
+    first: int
+    last: int
+    order: int
+
+
+def footsteps(pattern) -> tuple[Footstep, ...]:
+    """Foot placements implied by a pattern, ordered along the direction of travel.
+
+    Placements are ranked by the stage in which they begin; two placements
+    already down in the first stage are ranked by the first stage's trailing
+    and leading points (the trailing point's foot is behind).
+    """
+    sts = stages(pattern)
+    spans = []
+    for foot in ("l", "r"):
+        down = [any(FOOT_OF[p] == foot for p in st.contact) for st in sts]
+        j = 0
+        while j < len(sts):
+            if down[j]:
+                k = j
+                while k + 1 < len(sts) and down[k + 1]:
+                    k += 1
+                spans.append((foot, j, k))
+                j = k + 1
+            else:
+                j += 1
+    first_trailing_foot = FOOT_OF[sts[0].trailing]
+
+    def rank(item):
+        foot, first, _ = item
+        return (first, 0 if (first == 0 and foot == first_trailing_foot) else 1)
+
+    ordered = sorted(spans, key=rank)
+    return tuple(Footstep(f, a, b, i) for i, (f, a, b) in enumerate(ordered))
