@@ -533,7 +533,7 @@ class Problem:
     """The NLP of one scenario: samples, terms, bounds, and their evaluation."""
 
     def __init__(self, scenario: Scenario, body: Body | None = None, options: Options | None = None,
-                 reference: np.ndarray | None = None) -> None:
+                 reference: np.ndarray | None = None, families: tuple[str, ...] | None = None) -> None:
         self.scenario = scenario
         self.body = body or scenario.body()
         self.options = options or Options()
@@ -556,7 +556,7 @@ class Problem:
         self.reference = reference
         if self.options.posture_weight and reference is not None:
             self.costs.append((self.options.posture_weight, PostureCost(self)))
-        sampled = [cls(self) for cls in CONSTRAINT_TERMS]
+        sampled = [cls(self) for cls in CONSTRAINT_TERMS if families is None or cls.name in families]
         if self.options.constraint_form == "integral":
             sampled = [Integral(self, t) for t in sampled]
         self.constraints: list[Term] = sampled + [Boundary(self)]

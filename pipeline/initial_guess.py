@@ -46,6 +46,8 @@ NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45}    # s, scaled to a fixed total time
 ARM_SWING = 0.3                # arm swing against the thigh [rad/rad]
 ELBOW_FLEXION = 0.3            # rad
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
+HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length
+                               # ahead of a stance ankle; the trunk leans further on its own
 FIT_SAMPLES_PER_SPAN = 12
 HANDS = ("r_hand", "l_hand")
 
@@ -239,10 +241,15 @@ class Template:
             heights.append(ankle[1] + np.sqrt(reach ** 2 - dx ** 2))
         return float(min(heights))
 
+    def _lean_offset(self) -> float:
+        """How far the lean puts the hip ahead of the walking line [m] (capped, see HIP_AHEAD_MAX)."""
+        cap = max(0.0, HIP_AHEAD_MAX * self.leg - 0.5 * abs(self.step))
+        return float(np.clip(self.leg * np.sin(self.lean), -cap, cap))
+
     def _pelvis_x(self, t: float) -> float:
         if self._path is None:
             x0, speed = self._pelvis_line()
-            return x0 + speed * t + (self.leg + abs(self.geo.heel[1])) * np.tan(self.lean)
+            return x0 + speed * t + self._lean_offset()
         return float(np.interp(t, *self._path))
 
     def pose(self, t: float) -> np.ndarray:
@@ -308,7 +315,7 @@ class Template:
             self.lean = lean
             return float(np.mean(self._static(mids)[0] - centres))
 
-        grid = np.linspace(-0.5, 1.2, 18)
+        grid = np.linspace(-0.5, 1.3, 19)
         values = np.array([offset(g) for g in grid])
         i = int(np.argmin(np.abs(values)))
         lean = grid[i]

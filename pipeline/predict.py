@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -11,7 +11,7 @@ from pipeline.derivcheck import JacobianCheck, check_jacobian
 from pipeline.formulation import Options, Problem
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.scenario import Scenario
-from pipeline.solve import IterationRecord, SolveResult, restore, solve
+from pipeline.solve import IterationRecord, SolveResult, solve
 
 
 @dataclass
@@ -27,6 +27,7 @@ class Prediction:
     wall_time_s: float
     backend: str
     gradient_checks: list
+    phases: list
 
 
 def options_for(scenario: Scenario) -> Options:
@@ -65,28 +66,54 @@ def check_gradients(problem: Problem, x: np.ndarray, columns: int = 40, seed: in
     return checks
 
 
+KINEMATIC_FAMILIES = ("stance_height", "no_slip", "clearance")
+
+
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
             log=None, gradient_check: bool = False) -> Prediction:
-    """Optimize the motion of a scenario from its generic initial guess.
+    """Optimize the motion of a scenario from its generic initial guess, by continuation.
 
-    The SLSQP backends first restore kinematic feasibility by least squares
-    (they converge poorly from an infeasible start); IPOPT starts from the
-    template directly.
+    Phase 1 (``kinematic``): the stance, no-slip, clearance, boundary and
+    total-time constraints with the regularization terms only (no stability
+    cost, no ZMP constraints); it turns the template into a kinematically
+    feasible, smooth motion.  Phase 2 (``full``): the whole problem from there.
+    ``max_iterations`` applies to each phase.
     """
     start = time.perf_counter()
     backend = backend or scenario.optimizer["backend"]
     iterations = max_iterations or scenario.optimizer["max_iterations"]
+    tolerance = scenario.optimizer["tolerance"]
     problem, x0, template = build_problem(scenario)
     initial_violations = problem.violations(x0)
     checks = check_gradients(problem, x0) if gradient_check else []
-    x_start = x0
-    if backend != "ipopt":
-        x_start, _ = restore(problem, x0, ("stance_height", "no_slip", "clearance", "boundary"),
-                             max_iterations=60, targets=("stance_height", "no_slip", "boundary"))
-    result = solve(problem, x_start, backend=backend, max_iterations=iterations,
-                   tolerance=scenario.optimizer["tolerance"], log=log)
+    kinematic = Problem(scenario, problem.body, replace(problem.options, stability_weight=0.0),
+                        reference=problem.reference, families=KINEMATIC_FAMILIES)
+    phases = []
+    first = solve(kinematic, x0, backend=backend, max_iterations=iterations, tolerance=tolerance, log=log)
+    phases.append(_phase("kinematic", first))
+    x_start = first.x
+    if first.status.value == "interrupted":
+        result = first
+    else:
+        offset = first.iterations
+
+        def log2(rec):
+            if log is not None:
+                log(replace(rec, iteration=rec.iteration + offset))
+
+        result = solve(problem, x_start, backend=backend, max_iterations=iterations, tolerance=tolerance,
+                       log=log2)
+        phases.append(_phase("full", result))
+        result = replace(result, iterations=first.iterations + result.iterations,
+                         evaluations=first.evaluations + result.evaluations)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
-                      time.perf_counter() - start, backend, checks)
+                      time.perf_counter() - start, backend, checks, phases)
+
+
+def _phase(name: str, res: SolveResult) -> dict:
+    return {"phase": name, "status": res.status.value, "iterations": res.iterations,
+            "evaluations": res.evaluations, "wall_time_s": res.wall_time_s, "cost": res.cost,
+            "message": res.message}
 
 
 __all__ = ["Prediction", "predict", "build_problem", "check_gradients", "IterationRecord"]

@@ -133,6 +133,7 @@ def write_results(prediction, out_dir) -> dict:
         "wall_time_s": prediction.wall_time_s,
         "solve_time_s": res.wall_time_s,
         "backend": prediction.backend,
+        "phases": prediction.phases,
         "stage_names": [st.kind for st in problem.stages],
         "stage_durations_s": durations.tolist(),
         "initial_stage_durations_s": durations0.tolist(),

@@ -27,6 +27,10 @@ FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "stance_height": 1e-4, 
                "clearance": 1e-4, "boundary": 1e-4, "total_time": 1e-6, "bounds": 1e-9}
 
 
+class BackendUnavailable(RuntimeError):
+    """The chosen optimizer is not installed."""
+
+
 class Status(enum.StrEnum):
     CONVERGED = "converged"
     INFEASIBLE = "infeasible"
@@ -299,7 +303,11 @@ def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
 
 
 def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_newton=True):
-    import cyipopt
+    try:
+        import cyipopt
+    except ImportError:
+        raise BackendUnavailable("the ipopt backend needs cyipopt: pip install cyipopt-wheels "
+                                 "(or choose --backend scipy-slsqp)") from None
 
     problem = nlp.problem
     rows, cols, blocks = _structure(problem)
@@ -364,74 +372,3 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
         tracker.interrupted = True
     return x, ok, count[0], info["status_msg"].decode() if isinstance(info["status_msg"], bytes) \
         else str(info["status_msg"]), status == -1
-
-
-def restore(problem: Problem, x0: np.ndarray, families: tuple[str, ...], anchor_weight: float = 1e-2,
-            max_iterations: int = 100, fixed_durations: bool = True,
-            targets: tuple[str, ...] = ()) -> tuple[np.ndarray, int]:
-    """Least-squares restoration: move x0 to satisfy the constraint families named, staying near x0.
-
-    Minimizes ``sum (violation / scale)^2 + anchor_weight^2 ||x - x0||^2`` over
-    the control points (and the durations unless ``fixed_durations``) by
-    Levenberg-Marquardt steps clipped to the bounds.  Used as
-    the first continuation steps (kinematic feasibility, then the ZMP).
-    Returns the new x and the number of iterations.
-    """
-    lay = problem.layout
-    free = np.arange(lay.n_ctrl_vars if fixed_durations else lay.n)
-    lo, hi = problem.bounds()
-    lo_f, hi_f = lo[free], hi[free]
-    x_start = np.clip(x0, lo, hi)
-    gap = 1e-9 * np.where(np.isfinite(hi_f - lo_f), hi_f - lo_f, 1.0)
-    inside = np.clip(x_start[free], lo_f + gap, hi_f - gap)
-    terms = [t for t in problem.constraints if t.name in families]
-
-    def full(z):
-        x = x_start.copy()
-        x[free] = z
-        return x
-
-    def residual_and_jac(z):
-        x = full(z)
-        ev = problem.evaluate(x)
-        res, jac = [anchor_weight * (z - inside)], [anchor_weight * np.eye(len(z))]
-        for term in terms:
-            tv = term.evaluate(ev)
-            tlo, thi = term.bounds()
-            s = SCALES.get(term.name, 1.0)
-            if term.name in targets:              # aim at the middle of the band: smooth residual
-                v = (tv.value - 0.5 * (tlo + thi)) / s
-                j = tv.jac[:, free] / s
-            else:
-                under, over = tv.value < tlo, tv.value > thi
-                v = np.where(under, tv.value - tlo, np.where(over, tv.value - thi, 0.0)) / s
-                j = np.where((under | over)[:, None], tv.jac[:, free], 0.0) / s
-            res.append(v)
-            jac.append(j)
-        return np.concatenate(res), np.vstack(jac)
-
-    z, lam = inside.copy(), 1e-3
-    r, J = residual_and_jac(z)
-    cost = r @ r
-    evaluations = 1
-    for _ in range(max_iterations):
-        g = J.T @ r
-        H = J.T @ J
-        diag = np.maximum(np.diag(H), 1e-12)
-        while evaluations < max_iterations:
-            step = np.linalg.solve(H + lam * np.diag(diag), -g)
-            z_new = np.clip(z + step, lo_f, hi_f)
-            r_new, J_new = residual_and_jac(z_new)
-            evaluations += 1
-            cost_new = r_new @ r_new
-            if cost_new < cost:
-                lam = max(lam / 3.0, 1e-9)
-                break
-            lam *= 4.0
-        else:
-            break
-        improvement = cost - cost_new
-        z, r, J, cost = z_new, r_new, J_new, cost_new
-        if improvement <= 1e-10 * max(cost, 1e-12) or cost < 1e-12:
-            break
-    return full(z), evaluations

@@ -9,6 +9,7 @@ most 1e-6.  A Jacobian that a module offers but that is missing here fails
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 import pytest
@@ -134,8 +135,102 @@ REGISTRY = {
 }
 
 
-@pytest.mark.parametrize("seed", range(3))
-@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_registry_covers_every_jacobian():
+    """Every derivative a data class carries has registry cases."""
+    kin_fields = {f.name for f in dataclasses.fields(KinematicsData)} - {"pos", "vel", "acc"}
+    assert kin_fields == {"jac", "dvel_dq", "dacc_dq", "dacc_dqd"}
+    zmp_fields = {f.name for f in dataclasses.fields(ZMPData) if f.name.startswith("d")}
+    for f in zmp_fields:
+        quantity = f[1:]
+        assert all(f"zmp.{quantity}/{w}" in REGISTRY for w in STATE), f
+    spline_fields = {f.name for f in dataclasses.fields(BasisSamples) if f.name.startswith("dN")}
+    assert spline_fields == {"dN", "dN1", "dN2"}
+    assert all(f"bspline.order{k}/knots" in REGISTRY for k in range(3))
+
+
+# --- the formulation's terms (pipeline.formulation) ------------------------------------------
+
+@functools.lru_cache(maxsize=4)
+def _small_problem(form: str = "per-sample"):
+    """A 4-stage problem with a load and a slope, so that every term is non-trivial."""
+    from pipeline.formulation import Options
+    from pipeline.predict import build_problem
+    from pipeline.scenario import parse_scenario
+
+    doc = {"name": "small", "ground": {"slope": 0.1},
+           "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
+           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.2},
+           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
+                        {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
+           "samples_per_stage": 4,
+           "formulation": {"spans_per_stage": 2, "constraint_form": form}}
+    problem, x0, _ = build_problem(parse_scenario(doc, "inline"))
+    assert isinstance(problem.options, Options)
+    return problem, x0
+
+
+def formulation_case(term_name: str, form: str = "per-sample"):
+    def build(rng, body, kin):
+        problem, x0 = _small_problem(form)
+        problem._cache = None
+        x = x0 + rng.normal(0.0, 0.01, x0.shape)
+        lay = problem.layout
+        x[lay.n_ctrl_vars:] = x0[lay.n_ctrl_vars:] * rng.uniform(0.9, 1.1, lay.n_stages)
+        terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
+        if term_name == "cost":
+            return (lambda z: np.array([problem.cost(z)[0]]), lambda z: problem.cost(z)[1][None, :], x)
+        term = terms[term_name]
+
+        def fun(z):
+            return term.evaluate(problem.evaluate(z)).value
+
+        def jac(z):
+            return term.evaluate(problem.evaluate(z)).jac
+
+        return fun, jac, x
+    return build
+
+
+FORMULATION_TERMS = ("stability", "smoothness", "posture", "zmp_support", "normal_force", "stance_height",
+                     "no_slip", "clearance", "boundary", "total_time", "cost")
+REGISTRY.update({f"formulation.{n}": formulation_case(n) for n in FORMULATION_TERMS})
+REGISTRY.update({f"formulation.{n}_integral": formulation_case(f"{n}_integral", "integral")
+                 for n in ("zmp_support", "normal_force", "stance_height", "no_slip", "clearance")})
+
+
+def test_registry_covers_every_formulation_term():
+    import inspect
+
+    import pipeline.formulation as formulation
+
+    classes = {obj for _, obj in inspect.getmembers(formulation, inspect.isclass)
+               if issubclass(obj, formulation.Term) and obj is not formulation.Term
+               and not obj.__name__.startswith("_")}
+    covered = {"Integral"} | {c.__name__ for c in classes if f"formulation.{c.name}" in REGISTRY}
+    assert {c.__name__ for c in classes} <= covered, "a term is missing from REGISTRY"
+
+
+@pytest.mark.parametrize("name", ["smoothness", "posture"])
+def test_gauss_newton_hessian_is_exact_for_quadratic_terms(name):
+    problem, x0 = _small_problem()
+    term = next(t for _, t in problem.costs if t.name == name)
+    lay = problem.layout
+    cols = np.arange(0, lay.n_ctrl_vars, 7)
+
+    def grad(z):
+        return term.evaluate(problem.evaluate(z)).jac[0]
+
+    from pipeline.derivcheck import finite_difference_jacobian
+    fd = finite_difference_jacobian(grad, x0, columns=cols)[: lay.n_ctrl_vars]
+    gn = term.gauss_newton(problem.evaluate(x0))[: lay.n_ctrl_vars][:, cols]
+    assert np.abs(fd - gn).max() <= 1e-5 * np.abs(gn).max()
+
+
+CASES = [(name, seed) for name in sorted(REGISTRY)
+         for seed in (range(1) if name.startswith("formulation.") else range(3))]
+
+
+@pytest.mark.parametrize("name,seed", CASES)
 def test_jacobian_matches_finite_differences(name, seed, body, kin):
     fun, jac, x0 = REGISTRY[name](np.random.default_rng(seed), body, kin)
     result = check_jacobian(name, fun, jac, x0, rtol=RTOL)
@@ -157,16 +252,3 @@ def test_checker_rejects_one_wrong_entry(body, kin):
         j[0, 4] *= 1.01
         return j
     assert not check_jacobian("perturbed", fun, wrong, x0, rtol=RTOL).passed
-
-
-def test_registry_covers_every_jacobian():
-    """Every derivative a data class carries has registry cases."""
-    kin_fields = {f.name for f in dataclasses.fields(KinematicsData)} - {"pos", "vel", "acc"}
-    assert kin_fields == {"jac", "dvel_dq", "dacc_dq", "dacc_dqd"}
-    zmp_fields = {f.name for f in dataclasses.fields(ZMPData) if f.name.startswith("d")}
-    for f in zmp_fields:
-        quantity = f[1:]
-        assert all(f"zmp.{quantity}/{w}" in REGISTRY for w in STATE), f
-    spline_fields = {f.name for f in dataclasses.fields(BasisSamples) if f.name.startswith("dN")}
-    assert spline_fields == {"dN", "dN1", "dN2"}
-    assert all(f"bspline.order{k}/knots" in REGISTRY for k in range(3))
