@@ -1,0 +1,16 @@
+"""Session cache of optimized built-in scenarios, shared by the tests that need them."""
+
+from __future__ import annotations
+
+import functools
+
+from pipeline.predict import Prediction, predict
+from pipeline.scenario import load_scenario
+
+BUILTIN = ("walk", "push-250", "push-500", "climb-0.5", "pickup-250")
+
+
+@functools.lru_cache(maxsize=None)
+def optimized(name: str) -> Prediction:
+    """The scenario optimized with its default settings (computed once per test session)."""
+    return predict(load_scenario(name))

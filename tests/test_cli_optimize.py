@@ -1,0 +1,105 @@
+"""``gaitzmp scenarios`` and ``gaitzmp optimize``: output files, columns, exit codes."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+from pipeline.body import COORDINATES, load_body
+from pipeline.cli import main
+from tests.optimized import BUILTIN
+
+
+def test_scenarios_lists_the_builtins(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    for name in BUILTIN:
+        assert name in out
+
+
+@pytest.fixture(scope="module")
+def walk_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("walk")
+    code = main(["optimize", "walk", "-o", str(out), "--quiet"])
+    return code, out
+
+
+def test_optimize_writes_every_result_file(walk_run):
+    code, out = walk_run
+    assert code == 0
+    result = json.loads((out / "result.json").read_text())
+    for key in ("status", "converged", "cost", "max_violation", "violations", "iterations", "evaluations",
+                "wall_time_s", "stage_names", "stage_durations_s", "step_lengths_m", "scenario", "versions"):
+        assert key in result
+    assert result["status"] == "converged" and result["converged"] is True
+    assert result["scenario"]["name"] == "walk" and result["scenario"]["mass"] == 80.0
+    assert len(result["stage_durations_s"]) == 9 and len(result["step_lengths_m"]) == 5
+
+
+def test_trajectory_csv_has_the_documented_columns(walk_run):
+    _, out = walk_run
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    cols = rows[0].keys()
+    expected = ["t", "stage", "stage_name", *COORDINATES, *(f"d_{c}" for c in COORDINATES),
+                *(f"dd_{c}" for c in COORDINATES), "zmp_x", "bs_min", "bs_max", "normal_force"]
+    assert list(cols)[:len(expected)] == expected
+    for point in load_body().point_names:
+        assert f"{point}_x" in cols and f"{point}_y" in cols
+    assert len(rows) == 9 * 11
+    assert {r["stage_name"] for r in rows} == {"LDS", "LSS", "RDS", "RSS"}
+    zmp = np.array([float(r["zmp_x"]) for r in rows])
+    lo = np.array([float(r["bs_min"]) for r in rows])
+    hi = np.array([float(r["bs_max"]) for r in rows])
+    assert np.all(zmp >= lo - 1e-4) and np.all(zmp <= hi + 1e-4)
+
+
+def test_solution_npz_reproduces_the_trajectory(walk_run):
+    from scipy.interpolate import BSpline
+
+    _, out = walk_run
+    sol = np.load(out / "solution.npz")
+    spline = BSpline(sol["knots"], sol["control_points"], 3)
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    t = np.array([float(r["t"]) for r in rows])
+    q = np.array([[float(r[c]) for c in COORDINATES] for r in rows])
+    np.testing.assert_allclose(spline(t), q, atol=1e-9)
+    assert list(sol["coordinates"]) == list(COORDINATES)
+
+
+def test_model_xml_is_the_scenario_model(walk_run):
+    _, out = walk_run
+    model = mujoco.MjModel.from_xml_path(str(out / "model.xml"))
+    assert model.body_mass.sum() == pytest.approx(80.0)
+
+
+def test_bad_scenario_file_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"name": "x", "stepping": {"pattern": ["LDS", "RSS"]},
+                                   "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}]}))
+    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", "optimize", str(bad)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "stepping.pattern[1]" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_check_gradients_reports_every_term(tmp_path, capsys):
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(yaml.safe_dump({
+        "name": "short", "stepping": {"pattern": ["LDS", "LSS", "RDS"], "total_time": 0.8},
+        "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}], "samples_per_stage": 4,
+        "formulation": {"spans_per_stage": 2}}))
+    code = main(["optimize", str(scenario), "-o", str(tmp_path / "out"), "--check-gradients", "--quiet",
+                 "--max-iterations", "3"])
+    out = capsys.readouterr().out
+    assert "gradient check cost" in out and "gradient check zmp_support" in out
+    assert "WRONG" not in out
+    assert code in (0, 3)
