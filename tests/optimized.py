@@ -10,7 +10,7 @@ from pipeline.scenario import load_scenario
 BUILTIN = ("walk", "push-250", "push-500", "climb-0.5", "pickup-250")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def optimized(name: str) -> Prediction:
     """The scenario optimized with its default settings (computed once per test session)."""
     return predict(load_scenario(name))
