@@ -130,6 +130,7 @@ class Template:
         self.lean = 0.0
         self._path = None
         self._foot_cache: dict = {}
+        self._line_cache: dict = {}
         self._place_feet()
         self._balance()
 
@@ -188,6 +189,12 @@ class Template:
 
     def _pelvis_line(self) -> tuple[float, float]:
         """Constant-speed pelvis path through the stage-middle support centres: (x at 0 [m], speed [m/s])."""
+        key = (self.origin, self.step)
+        if key not in self._line_cache:
+            self._line_cache[key] = self._fit_pelvis_line()
+        return self._line_cache[key]
+
+    def _fit_pelvis_line(self) -> tuple[float, float]:
         mids = 0.5 * (self.times[:-1] + self.times[1:])
         centres = np.array([self.support_centre(t) for t in mids])
         if len(mids) == 1:

@@ -302,6 +302,18 @@ def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
     return np.concatenate(rows), np.concatenate(cols), blocks
 
 
+def _hessian_structure(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Lower-triangle sparsity of the cost Hessian: control points within the cubic's support
+    (index distance <= 3) couple; the durations couple with everything."""
+    lay = problem.layout
+    idx = np.arange(lay.n)
+    ctrl_of = np.where(idx < lay.n_ctrl_vars, idx // lay.n_coord, -100)
+    rows, cols = np.tril_indices(lay.n)
+    is_dur = (rows >= lay.n_ctrl_vars) | (cols >= lay.n_ctrl_vars)
+    keep = is_dur | (np.abs(ctrl_of[rows] - ctrl_of[cols]) <= 3)
+    return rows[keep], cols[keep]
+
+
 def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_newton=True):
     try:
         import cyipopt
@@ -321,7 +333,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
         scale.append(np.full(len(tlo), s))
     cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
     count = [0]
-    tril = np.tril_indices(len(x0))
+    tril = _hessian_structure(problem)
     hessian_mode = "exact" if gauss_newton else "limited-memory"
 
     class _NLP:
@@ -360,8 +372,8 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     for key, value in (("hessian_approximation", hessian_mode), ("print_level", 0),
                        ("max_iter", int(max_iterations)), ("tol", float(tolerance)),
-                       ("constr_viol_tol", 0.5), ("acceptable_tol", 1e-2), ("acceptable_iter", 10),
-                       ("acceptable_constr_viol_tol", 0.5), ("acceptable_obj_change_tol", 1e-4),
+                       ("constr_viol_tol", 0.5), ("acceptable_tol", 5e-2), ("acceptable_iter", 5),
+                       ("acceptable_constr_viol_tol", 0.5), ("acceptable_obj_change_tol", 1e-3),
                        ("mu_strategy", "adaptive"), ("bound_relax_factor", 0.0), ("sb", "yes")):
         solver.add_option(key, value)
     x, info = solver.solve(np.asarray(x0, float))
