@@ -215,3 +215,20 @@ def default_scenario(body_model: str = "human13", mass: float | None = None, hei
     body = load_body(body_model, mass, height)
     return Scenario(name=body.name, source="defaults", body_model=body_model, mass=body.mass,
                     height=body.height, slope=slope, friction=friction)
+
+
+def scenario_from_dict(d: dict, source: str) -> Scenario:
+    """A Scenario from its resolved form (``result.json``'s ``scenario``), checked like a scenario file."""
+    r = Reader(source)
+    keys = {f for f in Scenario.__dataclass_fields__}
+    doc = r.mapping(d, "scenario", keys, keys - {"source"})
+    loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"])
+                  for ld in r.sequence(doc["loads"], "scenario.loads"))
+    boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
+    return Scenario(name=doc["name"], source=source, body_model=doc["body_model"], mass=float(doc["mass"]),
+                    height=float(doc["height"]), slope=float(doc["slope"]), friction=float(doc["friction"]),
+                    loads=loads, pattern=tuple(doc["pattern"]),
+                    duration_bounds={k: tuple(v) for k, v in doc["duration_bounds"].items()},
+                    total_time=doc["total_time"], boundary=boundary,
+                    samples_per_stage=int(doc["samples_per_stage"]), optimizer=dict(doc["optimizer"]),
+                    formulation=dict(doc["formulation"]))
