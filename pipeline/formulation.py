@@ -47,7 +47,11 @@ class Options:
     min_normal_force : float
         Lower bound of the normal ground reaction, fraction of body weight.
     clearance : float
-        Minimum height of foot points in the air [m].
+        Height foot points in the air must clear at mid-swing [m] (see ``Clearance``).
+    friction_use : float
+        Largest fraction of the scenario's friction coefficient the motion may
+        use: ``|F_t| <= friction_use * mu * F_n`` (the paper assumes enough
+        friction; a replay on real ground needs this).
     stability_weight : float
         Weight of the paper's dynamic-stability cost (Eq. 15-16).
     smoothness_weight : float
@@ -66,6 +70,7 @@ class Options:
     zmp_margin: float = 0.0
     min_normal_force: float = 0.1
     clearance: float = 0.0
+    friction_use: float = 1.0
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5
     posture_weight: float = 0.1
@@ -306,6 +311,33 @@ class NormalForce(Term):
         return TermValue(ev.zmp.normal, ev.chain(rows, d["q"], d["qd"], d["qdd"]), rows)
 
 
+class Friction(Term):
+    """Friction cone of the total ground reaction: ``mu' F_n - F_t >= 0`` and ``mu' F_n + F_t >= 0`` [N],
+    with ``mu' = friction_use * mu``."""
+
+    name, unit = "friction", "N"
+
+    def rows(self):
+        n = len(self.problem.samples)
+        return np.concatenate([np.arange(n), np.arange(n)])
+
+    def bounds(self):
+        m = 2 * len(self.problem.samples)
+        return np.zeros(m), np.full(m, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        mu = pr.options.friction_use * pr.scenario.friction
+        n = len(pr.samples)
+        rows = np.arange(n)
+        z = ev.zmp
+        dn, dt = z.dnormal, z.dtangential
+        plus = ev.chain(rows, mu * dn["q"] - dt["q"], mu * dn["qd"] - dt["qd"], mu * dn["qdd"] - dt["qdd"])
+        minus = ev.chain(rows, mu * dn["q"] + dt["q"], mu * dn["qd"] + dt["qd"], mu * dn["qdd"] + dt["qdd"])
+        value = np.concatenate([mu * z.normal - z.tangential, mu * z.normal + z.tangential])
+        return TermValue(value, np.vstack([plus, minus]), self.rows())
+
+
 class _PointRows(Term):
     """Rows (sample, foot point) chosen per stage; value from a point's y or x velocity."""
 
@@ -381,7 +413,13 @@ class NoSlip(_PointRows):
 
 
 class Clearance(_PointRows):
-    """No ground penetration of free foot points (Eq. 20): ``y >= clearance`` [m]."""
+    """No ground penetration of free foot points (Eq. 20): ``y >= clearance * 4 s (1 - s)`` [m].
+
+    ``s`` runs from 0 to 1 over the stages in which the point is in the air,
+    so a swinging toe lifts off and lands at 0 and clears ``clearance`` at
+    mid-swing (a scuff would trip the replay); ``clearance = 0`` is the
+    paper's ``y >= 0``.
+    """
 
     name, unit = "clearance", "m"
 
@@ -389,8 +427,31 @@ class Clearance(_PointRows):
         return stage.free
 
     def bounds(self):
-        m = len(self.rows())
-        return np.full(m, self.problem.options.clearance), np.full(m, np.inf)
+        pr = self.problem
+        rows, names = self._layout()
+        lows = np.empty(len(rows))
+        n_st = len(pr.stages)
+        for i, (n, point) in enumerate(zip(rows, names, strict=True)):
+            j = pr.samples.stage[n]
+            first = j
+            while first > 0 and point in pr.stages[first - 1].free:
+                first -= 1
+            last = j
+            while last < n_st - 1 and point in pr.stages[last + 1].free:
+                last += 1
+            s = (j - first + pr.samples.p[n] / pr.samples.per_stage) / (last - first + 1)
+            open_start = first == 0          # in the air before the motion starts: no lift-off here
+            open_end = last == n_st - 1
+            if open_start and open_end:
+                shape = 1.0
+            elif open_start:
+                shape = 1.0 - s ** 2
+            elif open_end:
+                shape = 1.0 - (1.0 - s) ** 2
+            else:
+                shape = 4.0 * s * (1.0 - s)
+            lows[i] = pr.options.clearance * shape
+        return lows, np.full(len(rows), np.inf)
 
     def evaluate(self, ev):
         rows, val, jac = self._values(ev, "y")
@@ -526,7 +587,7 @@ def _coordinate_gauss_newton(ev: Evaluation, basis: np.ndarray, dcurve: np.ndarr
 
 
 #: The constraint families of a problem, in report order.
-CONSTRAINT_TERMS = (ZMPSupport, NormalForce, StanceHeight, NoSlip, Clearance)
+CONSTRAINT_TERMS = (ZMPSupport, NormalForce, Friction, StanceHeight, NoSlip, Clearance)
 
 
 class Problem:

@@ -144,7 +144,7 @@ def write_results(prediction, out_dir) -> dict:
         "scenario": scenario_dict(prediction.scenario),
         "gradient_checks": [{"name": c.name, "rel_error": c.rel_error, "passed": c.passed}
                             for c in prediction.gradient_checks],
-        "units": {"cost": "m^2 s (weighted sum)", "zmp_support": "m", "normal_force": "N",
+        "units": {"cost": "m^2 s (weighted sum)", "zmp_support": "m", "normal_force": "N", "friction": "N",
                   "stance_height": "m", "no_slip": "m/s", "clearance": "m", "boundary": "m",
                   "total_time": "s", "bounds": "rad or m"},
         "versions": versions(),

@@ -40,7 +40,7 @@ FORMULATION_KEYS = {
     "spans_per_stage": (int, 1, 8), "constraint_form": (str, None, None),
     "stance_tolerance": (float, 0.0, 0.01), "slip_tolerance": (float, 0.0, 0.1),
     "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
-    "clearance": (float, 0.0, 0.1), "stability_weight": (float, 0.0, 1e6),
+    "clearance": (float, 0.0, 0.1), "friction_use": (float, 0.01, 1.0), "stability_weight": (float, 0.0, 1e6),
     "smoothness_weight": (float, 0.0, 1e6), "posture_weight": (float, 0.0, 1e6),
 }
 MAX_SLOPE_RAD = 1.2

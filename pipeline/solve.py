@@ -20,10 +20,10 @@ from pipeline.formulation import Problem
 BACKENDS = ("scipy-slsqp", "nlopt-slsqp", "ipopt")
 
 #: Constraint scale per family [its unit]: a scaled violation of 1 is this much.
-SCALES = {"zmp_support": 0.01, "normal_force": 100.0, "stance_height": 1e-3, "no_slip": 1e-2,
+SCALES = {"zmp_support": 0.01, "normal_force": 100.0, "friction": 100.0, "stance_height": 1e-3, "no_slip": 1e-2,
           "clearance": 1e-2, "boundary": 1e-3, "total_time": 1e-2}
 #: A solution is feasible when every family's violation is at most this [its unit].
-FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "stance_height": 1e-4, "no_slip": 1e-3,
+FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "friction": 1.0, "stance_height": 1e-4, "no_slip": 1e-3,
                "clearance": 1e-4, "boundary": 1e-4, "total_time": 1e-6, "bounds": 1e-9}
 
 
@@ -372,8 +372,8 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     for key, value in (("hessian_approximation", hessian_mode), ("print_level", 0),
                        ("max_iter", int(max_iterations)), ("tol", float(tolerance)),
-                       ("constr_viol_tol", 0.5), ("acceptable_tol", 5e-2), ("acceptable_iter", 5),
-                       ("acceptable_constr_viol_tol", 0.5), ("acceptable_obj_change_tol", 1e-3),
+                       ("constr_viol_tol", 5e-3), ("acceptable_tol", 5e-2), ("acceptable_iter", 5),
+                       ("acceptable_constr_viol_tol", 5e-3), ("acceptable_obj_change_tol", 1e-3),
                        ("mu_strategy", "adaptive"), ("bound_relax_factor", 0.0), ("sb", "yes")):
         solver.add_option(key, value)
     x, info = solver.solve(np.asarray(x0, float))
