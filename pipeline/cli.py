@@ -88,6 +88,35 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     return EXIT_OK if summary["converged"] else EXIT_FAILED
 
 
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from validate.compare import DEFAULT_THRESHOLDS, validate_plan, write_validation
+    from validate.plan import load_plan
+
+    thresholds = {}
+    for item in args.threshold or []:
+        name, _, value = item.partition("=")
+        if name not in DEFAULT_THRESHOLDS or not value:
+            raise InputError("command line", "--threshold", f"expected NAME=VALUE with NAME one of "
+                             f"{', '.join(DEFAULT_THRESHOLDS)}, got {item!r}")
+        try:
+            thresholds[name] = (value.lower() == "true") if name == "fell" else float(value)
+        except ValueError:
+            raise InputError("command line", f"--threshold {name}", f"expected a number, got {value!r}") from None
+    plan = load_plan(args.directory)
+    validation = validate_plan(plan, thresholds)
+    write_validation(validation, plan.directory / "validation.json")
+    print(f"{'check':<32} {'value':>12} {'threshold':>12}  result")
+    for c in validation.checks:
+        value = str(c.value) if isinstance(c.value, bool) else f"{c.value:.4g}"
+        limit = str(c.threshold) if isinstance(c.threshold, bool) else f"{c.threshold:.4g}"
+        print(f"{c.name:<32} {value:>12} {limit:>12}  {'pass' if c.passed else 'FAIL'}")
+    print(f"replay {validation.extra['replay_wall_time_s']:.2f} s; wrote {plan.directory / 'validation.json'}")
+    if not validation.passed:
+        print(f"gaitzmp: validation failed: {', '.join(validation.failed())}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def _print_summary(summary: dict, out: str) -> None:
     print(f"status {summary['status']} ({summary['message']}); {summary['iterations']} iterations, "
           f"{summary['evaluations']} evaluations, {summary['wall_time_s']:.2f} s")
@@ -132,6 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("--verbose", action="store_true", help="print every iteration")
     p.set_defaults(run=_cmd_optimize)
+
+    p = sub.add_parser("validate", help="replay an optimize output directory in MuJoCo and check it "
+                       "(experimental: see the README)")
+    p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
+    p.set_defaults(run=_cmd_validate)
     return parser
 
 

@@ -1,0 +1,92 @@
+"""MuJoCo validation: the plan files, the inverse-dynamics ZMP check and its negative control, the replay."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from pipeline.errors import InputError
+from pipeline.results import write_results
+from tests.optimized import optimized
+from validate.compare import DEFAULT_THRESHOLDS, inverse_check, replay_metrics
+from validate.mjcf import write_mjcf
+from validate.plan import load_plan
+from validate.replay import replay
+
+
+@pytest.fixture(scope="module")
+def walk_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("walk")
+    write_results(optimized("walk"), out)
+    return out
+
+
+@pytest.mark.parametrize("name", ["walk", "push-250", "climb-0.5"])
+def test_mujoco_inverse_dynamics_zmp_equals_the_prediction(name, tmp_path):
+    write_results(optimized(name), tmp_path)
+    worst, parts = inverse_check(load_plan(tmp_path))
+    assert worst <= DEFAULT_THRESHOLDS["zmp_inverse_max_err_m"]
+    assert set(parts) == {"samples", "dense"}
+
+
+def test_inverse_check_fails_for_a_model_with_other_masses(walk_dir, tmp_path):
+    """Negative control: a model of a 1.85 m body labelled as the 1.75 m one must not agree.
+
+    (A uniformly heavier body would agree: without loads the ZMP does not depend on the mass scale.)"""
+    shutil.copytree(walk_dir, tmp_path / "run")
+    plan = load_plan(tmp_path / "run")
+    from dataclasses import replace
+
+    scenario = replace(plan.scenario, height=1.85)
+    xml = write_mjcf(scenario.body(), scenario, tmp_path / "heavy.xml")
+    relabelled = xml.replace("&quot;height&quot;: 1.85", "&quot;height&quot;: 1.75")
+    assert relabelled != xml
+    (tmp_path / "run" / "model.xml").write_text(relabelled)
+    assert load_plan(tmp_path / "run").model.body_mass.sum() == pytest.approx(80.0)
+    worst, _ = inverse_check(load_plan(tmp_path / "run"))
+    assert worst > 1e-3
+
+
+def test_plan_refuses_inconsistent_directories(walk_dir, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(walk_dir, run)
+    (run / "solution.npz").write_bytes((run / "solution.npz").read_bytes()[:100])
+    with pytest.raises(InputError, match="solution.npz"):
+        load_plan(run)
+    shutil.copy(walk_dir / "solution.npz", run / "solution.npz")
+    from dataclasses import replace
+
+    plan = load_plan(run)
+    other = replace(plan.scenario, slope=0.2)
+    write_mjcf(other.body(), other, run / "model.xml")
+    with pytest.raises(InputError, match="slope"):
+        load_plan(run)
+    (run / "result.json").unlink()
+    with pytest.raises(InputError, match="result.json"):
+        load_plan(run)
+
+
+def test_replay_records_every_step(walk_dir):
+    plan = load_plan(walk_dir)
+    rec = replay(plan)
+    n = int(round(plan.total_time / plan.model.opt.timestep)) + 1
+    assert rec.q.shape == (n, 13) and rec.cop.shape == (n,) and rec.grf.shape == (n, 2)
+    assert np.all(np.isfinite(rec.q))
+    metrics = replay_metrics(plan, rec)
+    assert set(metrics) | {"zmp_inverse_max_err_m"} == set(DEFAULT_THRESHOLDS)
+    assert np.isfinite(metrics["cop_zmp_rms_m"])
+
+
+def test_validate_command_writes_validation_json(walk_dir, tmp_path):
+    from pipeline.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(walk_dir, run)
+    code = main(["validate", str(run)])
+    doc = json.loads((run / "validation.json").read_text())
+    assert code == (0 if doc["passed"] else 3)
+    assert set(doc["checks"]) == set(DEFAULT_THRESHOLDS)
+    assert doc["checks"]["zmp_inverse_max_err_m"]["passed"]

@@ -1,0 +1,141 @@
+"""Validation checks: the planned motion against MuJoCo's inverse dynamics and forward replay.
+
+Each check has a value and a threshold (``DEFAULT_THRESHOLDS``, overridable
+in the scenario and on the command line); ``validation.json`` records both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.kinematics import Kinematics
+from pipeline.zmp import ZMPModel, gravity_vector
+from validate.inverse import inverse_zmp
+from validate.plan import Plan
+from validate.replay import FOOT_KEYS, ReplayRecord, replay
+
+#: check -> (threshold, "max" (value <= threshold passes) or "bool" (False passes)); units in the name.
+DEFAULT_THRESHOLDS = {
+    "zmp_inverse_max_err_m": 1e-6,
+    "cop_zmp_rms_m": 0.02,
+    "cop_zmp_rms_single_support_m": 0.01,
+    "cop_zmp_rms_double_support_m": 0.03,
+    "cop_zmp_max_m": 0.15,
+    "grf_rms_rel_err": 0.25,
+    "root_drift_m": 0.05,
+    "tracking_max_err_rad": 0.1,
+    "slip_max_m": 0.01,
+    "required_friction": None,          # the scenario's friction coefficient
+    "fell": False,
+}
+DENSE_STEP_S = 0.001
+
+
+@dataclass
+class Check:
+    name: str
+    value: float | bool
+    threshold: float | bool
+    passed: bool
+
+
+@dataclass
+class Validation:
+    """All checks of one directory, and the records behind them."""
+
+    checks: list[Check]
+    replay: ReplayRecord
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def failed(self) -> list[str]:
+        return [c.name for c in self.checks if not c.passed]
+
+
+def inverse_check(plan: Plan, model=None) -> tuple[float, dict]:
+    """Largest |MuJoCo inverse-dynamics ZMP - predicted ZMP| [m] at the samples and on a 1 ms grid."""
+    model = model or plan.model
+    total = plan.total_time
+    samples = np.concatenate([plan.stage_times[j] + np.linspace(0, 1, plan.scenario.samples_per_stage + 1)
+                              * plan.durations[j] for j in range(len(plan.durations))])
+    dense = np.linspace(0.0, total, int(round(total / DENSE_STEP_S)) + 1)
+    zmp_model = ZMPModel(Kinematics(plan.body), gravity_vector(plan.scenario.slope), plan.scenario.loads)
+    worst = {}
+    for name, t in (("samples", samples), ("dense", dense)):
+        q, qd, qdd = plan.state(t)
+        ours = zmp_model.evaluate(q, qd, qdd).x
+        theirs = inverse_zmp(model, plan.body, q, qd, qdd, plan.scenario.loads).zmp
+        worst[name] = float(np.max(np.abs(ours - theirs)))
+    return max(worst.values()), worst
+
+
+def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
+    """CoP-ZMP, ground reaction, drift, tracking, slip and friction of a replay."""
+    weight = plan.body.mass * 9.81
+    use = np.arange(len(rec.t)) > 0                       # the first record precedes any step
+    loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
+    err = rec.cop - rec.zmp_ref
+    single = np.array([plan.stages[j].support == "SS" for j in rec.stage])
+
+    def rms(mask):
+        return float(np.sqrt(np.mean(err[mask] ** 2))) if np.any(mask) else float("nan")
+
+    grf_err = np.linalg.norm(rec.grf - rec.grf_ref, axis=1)
+    grf_rel = float(np.sqrt(np.mean(grf_err[use] ** 2)) / np.sqrt(np.mean(np.sum(rec.grf_ref[use] ** 2, axis=1))))
+    body = plan.body
+    root = [body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y")]
+    drift = float(np.linalg.norm(rec.q[-1, root] - rec.q_ref[-1, root]))
+    actuated = [body.coordinate_index(c) for c in body.actuated]
+    tracking = float(np.max(np.abs(rec.q[:, actuated] - rec.q_ref[:, actuated])))
+    slip = 0.0
+    for j, st in enumerate(plan.stages):
+        in_stage = rec.stage == j
+        for key in st.contact:
+            x = rec.points[in_stage, FOOT_KEYS.index(key), 0]
+            if len(x):
+                slip = max(slip, float(x.max() - x.min()))
+    return {"cop_zmp_rms_m": rms(loaded), "cop_zmp_rms_single_support_m": rms(loaded & single),
+            "cop_zmp_rms_double_support_m": rms(loaded & ~single),
+            "cop_zmp_max_m": float(np.max(np.abs(err[loaded]))) if np.any(loaded) else float("nan"),
+            "grf_rms_rel_err": grf_rel, "root_drift_m": drift, "tracking_max_err_rad": tracking,
+            "slip_max_m": slip, "required_friction": float(np.max(rec.friction[use])),
+            "fell": bool(np.any(rec.fell))}
+
+
+def validate_plan(plan: Plan, thresholds: dict | None = None, loads=None) -> Validation:
+    """Run both checks on a plan; ``loads`` replaces the replay's loads (for negative controls)."""
+    limits = dict(DEFAULT_THRESHOLDS)
+    limits["required_friction"] = plan.scenario.friction
+    limits.update(thresholds or {})
+    zmp_err, parts = inverse_check(plan)
+    rec = replay(plan, loads=loads)
+    values = {"zmp_inverse_max_err_m": zmp_err, **replay_metrics(plan, rec)}
+    checks = []
+    for name, value in values.items():
+        limit = limits[name]
+        if isinstance(limit, bool):
+            passed = bool(value) == limit
+        else:
+            passed = bool(np.isfinite(value)) and value <= limit * (1 + 1e-9) if name != "required_friction" \
+                else value <= limit + 1e-9
+        checks.append(Check(name, value, limit, passed))
+    return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s})
+
+
+def write_validation(validation: Validation, path) -> dict:
+    """validation.json: ``passed``, per check its value and threshold, and the replay's timing."""
+    import json
+
+    from pipeline.results import atomic_write_text
+
+    doc = {"passed": validation.passed, "failed": validation.failed(),
+           "checks": {c.name: {"value": c.value, "threshold": c.threshold, "passed": c.passed}
+                      for c in validation.checks},
+           **validation.extra}
+    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+    return doc
