@@ -52,7 +52,8 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
                    pos=[0.0, 0.0, -r_contact], contype=FLOOR_BITS[0], conaffinity=FLOOR_BITS[1],
-                   friction=[scenario.friction, 0.005, 0.0001], rgba=[0.8, 0.8, 0.75, 1.0])
+                   friction=[scenario.friction, 0.005, 0.0001], rgba=[0.8, 0.8, 0.75, 1.0],
+                   solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]))
     bodies: dict[str, mujoco.MjsBody] = {}
     feet = set(body.foot_points.values())
     for seg in body.segments:
