@@ -103,3 +103,28 @@ def test_check_gradients_reports_every_term(tmp_path, capsys):
     assert "gradient check cost" in out and "gradient check zmp_support" in out
     assert "WRONG" not in out
     assert code in (0, 3)
+
+
+def test_sigint_keeps_the_best_point_and_exits_130(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline.cli", "optimize", "push-500", "-o", str(out),
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the solve finished before the signal arrived")
+    assert proc.returncode == 130
+    result = json.loads((out / "result.json").read_text())
+    assert result["status"] == "interrupted"
+    assert (out / "solution.npz").is_file() and (out / "trajectory.csv").is_file()
+
+
+def test_same_scenario_gives_byte_identical_files(tmp_path, walk_run):
+    _, first = walk_run
+    assert main(["optimize", "walk", "-o", str(tmp_path), "--quiet"]) == 0
+    for name in ("trajectory.csv", "solution.npz"):
+        assert (tmp_path / name).read_bytes() == (first / name).read_bytes(), name
