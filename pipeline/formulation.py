@@ -267,10 +267,11 @@ class SmoothnessCost(Term):
         return _coordinate_gauss_newton(ev, ev.basis.N2, ev.dqdd)
 
 
-class ZMPSupport(Term):
-    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m]."""
+class _PairPerSample(Term):
+    """Two rows per sample (a lower and an upper side, both written as ``g >= lower``)."""
 
-    name, unit = "zmp_support", "m"
+    def lower(self) -> float:
+        return 0.0
 
     def rows(self):
         n = len(self.problem.samples)
@@ -278,7 +279,16 @@ class ZMPSupport(Term):
 
     def bounds(self):
         m = 2 * len(self.problem.samples)
-        return np.full(m, self.problem.options.zmp_margin), np.full(m, np.inf)
+        return np.full(m, self.lower()), np.full(m, np.inf)
+
+
+class ZMPSupport(_PairPerSample):
+    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m]."""
+
+    name, unit = "zmp_support", "m"
+
+    def lower(self) -> float:
+        return self.problem.options.zmp_margin
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         pr = self.problem
@@ -311,19 +321,11 @@ class NormalForce(Term):
         return TermValue(ev.zmp.normal, ev.chain(rows, d["q"], d["qd"], d["qdd"]), rows)
 
 
-class Friction(Term):
+class Friction(_PairPerSample):
     """Friction cone of the total ground reaction: ``mu' F_n - F_t >= 0`` and ``mu' F_n + F_t >= 0`` [N],
     with ``mu' = friction_use * mu``."""
 
     name, unit = "friction", "N"
-
-    def rows(self):
-        n = len(self.problem.samples)
-        return np.concatenate([np.arange(n), np.arange(n)])
-
-    def bounds(self):
-        m = 2 * len(self.problem.samples)
-        return np.zeros(m), np.full(m, np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         pr = self.problem
@@ -376,40 +378,40 @@ class _PointRows(Term):
         return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None)
 
 
-class StanceHeight(_PointRows):
+class _Band(_PointRows):
+    """Rows ``|value| <= tolerance`` for the points ``point_rows`` names; subclasses set the value and tolerance."""
+
+    component = "y"              # "y" or "xd" (x velocity), see _PointRows._values
+    tolerance = "stance_tolerance"
+
+    def bounds(self):
+        tol = getattr(self.problem.options, self.tolerance)
+        m = len(self.rows())
+        return np.full(m, -tol), np.full(m, tol)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, self.component)
+        return TermValue(val, jac, rows)
+
+
+class StanceHeight(_Band):
     """Ground points on the ground (Eq. 20): ``|y| <= stance_tolerance`` [m] (= 0 when the tolerance is 0)."""
 
     name, unit = "stance_height", "m"
+    component, tolerance = "y", "stance_tolerance"
 
     def point_rows(self, stage):
         return stage.contact
 
-    def bounds(self):
-        tol = self.problem.options.stance_tolerance
-        m = len(self.rows())
-        return np.full(m, -tol), np.full(m, tol)
 
-    def evaluate(self, ev):
-        rows, val, jac = self._values(ev, "y")
-        return TermValue(val, jac, rows)
-
-
-class NoSlip(_PointRows):
+class NoSlip(_Band):
     """No slip of ground points (Eq. 19): ``|x velocity| <= slip_tolerance`` [m/s]."""
 
     name, unit = "no_slip", "m/s"
+    component, tolerance = "xd", "slip_tolerance"
 
     def point_rows(self, stage):
         return stage.no_slip
-
-    def bounds(self):
-        tol = self.problem.options.slip_tolerance
-        m = len(self.rows())
-        return np.full(m, -tol), np.full(m, tol)
-
-    def evaluate(self, ev):
-        rows, val, jac = self._values(ev, "xd")
-        return TermValue(val, jac, rows)
 
 
 class Clearance(_PointRows):

@@ -53,6 +53,20 @@ def apply_loads(model: mujoco.MjModel, data: mujoco.MjData, loads) -> None:
         mujoco.mj_applyFT(model, data, force, torque, point, int(site.bodyid[0]), data.qfrc_applied)
 
 
+def generalized_force_needed(model: mujoco.MjModel, data: mujoco.MjData, idx: np.ndarray, q, qd, qdd,
+                             loads) -> np.ndarray:
+    """``qfrc_inverse - qfrc_applied`` (nv,) at one state: what the ground and the joints must supply.
+
+    Call with contacts disabled; leaves the loads in ``data.qfrc_applied`` and the kinematics in ``data``.
+    """
+    data.qpos[idx], data.qvel[idx] = q, qd
+    mujoco.mj_forward(model, data)
+    apply_loads(model, data, loads)
+    data.qacc[idx] = qdd                  # after mj_forward, which overwrites qacc
+    mujoco.mj_inverse(model, data)
+    return data.qfrc_inverse - data.qfrc_applied
+
+
 def inverse_zmp(model: mujoco.MjModel, body: Body, q, qd, qdd, loads=()) -> InverseDynamics:
     """MuJoCo inverse-dynamics ZMP at samples (q, qd, qdd), each (n, 13) in pipeline order."""
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
@@ -65,12 +79,7 @@ def inverse_zmp(model: mujoco.MjModel, body: Body, q, qd, qdd, loads=()) -> Inve
     zmp, force, torque = np.empty(n), np.empty((n, 2)), np.empty((n, body.n_coordinates))
     try:
         for k in range(n):
-            data.qpos[idx], data.qvel[idx] = q[k], qd[k]
-            mujoco.mj_forward(model, data)
-            apply_loads(model, data, loads)
-            data.qacc[idx] = qdd[k]
-            mujoco.mj_inverse(model, data)
-            gen = data.qfrc_inverse - data.qfrc_applied
+            gen = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
             fx, fz, moment = gen[ix], gen[iy], gen[it]
             px, pz = q[k, body.coordinate_index("pelvis_x")], q[k, body.coordinate_index("pelvis_y")]
             zmp[k] = px + (moment - pz * fx) / fz

@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.kinematics import Kinematics
 from pipeline.zmp import ZMPModel, gravity_vector
-from validate.inverse import apply_loads
+from validate.inverse import apply_loads, generalized_force_needed
 from validate.mjcf import qpos_index
 from validate.plan import Plan
 
@@ -68,12 +68,7 @@ def feed_forward(plan: Plan, model: mujoco.MjModel, t: np.ndarray, q, qd, qdd, z
     tau = np.zeros((len(t), model.nv))
     try:
         for k in range(len(t)):
-            data.qpos[idx], data.qvel[idx] = q[k], qd[k]
-            mujoco.mj_forward(model, data)
-            apply_loads(model, data, loads)
-            data.qacc[idx] = qdd[k]
-            mujoco.mj_inverse(model, data)
-            needed = data.qfrc_inverse - data.qfrc_applied
+            needed = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
             force = np.array([needed[root[0]], 0.0, needed[root[1]]])
             st = sts[stage_of[k]]
             a, b = sites[st.trailing], sites[st.leading]
