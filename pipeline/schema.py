@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +56,13 @@ class Reader:
 
     def number(self, value: Any, field: str, low: float | None = None, high: float | None = None,
                *, low_open: bool = False) -> float:
-        """A finite real number in [low, high] (``(low, high]`` when ``low_open``)."""
+        """A finite real number in [low, high] (``(low, high]`` when ``low_open``).
+
+        Also takes exponent literals such as ``5e-5``, which YAML 1.1 (PyYAML)
+        reads as text unless written ``5.0e-5``.
+        """
+        if isinstance(value, str) and EXPONENT_LITERAL.fullmatch(value.strip()):
+            value = float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(field, f"expected a number, got {describe(value)}")
         x = float(value)
@@ -101,6 +108,9 @@ class Reader:
     def vector2(self, value: Any, field: str) -> tuple[float, float]:
         items = self.sequence(value, field, length=2)
         return (self.number(items[0], f"{field}[0]"), self.number(items[1], f"{field}[1]"))
+
+
+EXPONENT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
 def join(field: str, key: str) -> str:

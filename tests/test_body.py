@@ -93,3 +93,12 @@ def test_missing_model_file_is_one_line():
     with pytest.raises(InputError) as info:
         load_body("no_such_body")
     assert "no body model 'no_such_body'" in str(info.value)
+
+
+def test_exponent_literals_that_yaml_reads_as_text_are_numbers():
+    from pipeline.schema import Reader
+
+    r = Reader("x.yaml")
+    assert r.number("5e-5", "f") == 5e-5 and r.number("-1.5E+2", "f") == -150.0
+    with pytest.raises(InputError, match="expected a number"):
+        r.number("5 m", "f")

@@ -29,8 +29,12 @@ DEFAULT_THRESHOLDS = {
     "slip_max_m": 0.01,
     "required_friction": None,          # the scenario's friction coefficient
     "fell": False,
+    "cop_zmp_rms_unfiltered_m": float("inf"),      # reported, not a pass/fail check
 }
 DENSE_STEP_S = 0.001
+#: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
+#: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
+FORCE_FILTER_HZ = 20.0
 
 
 @dataclass
@@ -74,18 +78,35 @@ def inverse_check(plan: Plan, model=None) -> tuple[float, dict]:
     return max(worst.values()), worst
 
 
+def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
+    """Zero-phase low-pass filtered ground reaction (n, 2) [N] and CoP (n,) [m] of a replay."""
+    from scipy.signal import butter, filtfilt
+
+    dt = float(rec.t[1] - rec.t[0])
+    b, a = butter(4, cutoff_hz, fs=1.0 / dt)
+    grf = filtfilt(b, a, rec.grf[1:], axis=0)
+    moment = filtfilt(b, a, rec.cop_moment[1:])
+    grf = np.vstack([rec.grf[:1], grf])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cop = np.concatenate([rec.cop[:1], moment / grf[1:, 1]])
+    return grf, cop
+
+
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
-    """CoP-ZMP, ground reaction, drift, tracking, slip and friction of a replay."""
+    """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay."""
     weight = plan.body.mass * 9.81
     use = np.arange(len(rec.t)) > 0                       # the first record precedes any step
-    loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
-    err = rec.cop - rec.zmp_ref
+    grf, cop = filtered_force(rec)
+    loaded = use & (grf[:, 1] > 0.05 * weight) & np.isfinite(cop)
+    err = cop - rec.zmp_ref
+    raw_loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
+    raw_err = rec.cop - rec.zmp_ref
     single = np.array([plan.stages[j].support == "SS" for j in rec.stage])
 
     def rms(mask):
         return float(np.sqrt(np.mean(err[mask] ** 2))) if np.any(mask) else float("nan")
 
-    grf_err = np.linalg.norm(rec.grf - rec.grf_ref, axis=1)
+    grf_err = np.linalg.norm(grf - rec.grf_ref, axis=1)
     grf_rel = float(np.sqrt(np.mean(grf_err[use] ** 2)) / np.sqrt(np.mean(np.sum(rec.grf_ref[use] ** 2, axis=1))))
     body = plan.body
     root = [body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y")]
@@ -104,7 +125,8 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "cop_zmp_max_m": float(np.max(np.abs(err[loaded]))) if np.any(loaded) else float("nan"),
             "grf_rms_rel_err": grf_rel, "root_drift_m": drift, "tracking_max_err_rad": tracking,
             "slip_max_m": slip, "required_friction": float(np.max(rec.friction[use])),
-            "fell": bool(np.any(rec.fell))}
+            "fell": bool(np.any(rec.fell)),
+            "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2)))}
 
 
 def validate_plan(plan: Plan, thresholds: dict | None = None, loads=None) -> Validation:

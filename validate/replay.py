@@ -29,7 +29,9 @@ class ReplayRecord:
 
     ``t`` (n,) [s]; ``q`` (n, 13) simulated coordinates; ``q_ref`` planned;
     ``cop`` (n,) centre of pressure x [m] (nan without contact); ``grf``
-    (n, 2) total ground reaction (F_x, F_y) [N]; ``zmp_ref`` (n,) planned ZMP
+    (n, 2) total ground reaction (F_x, F_y) [N]; ``cop_moment`` (n,) the
+    moment ``sum F_y x`` of the contact forces about the origin [N m], from
+    which a filtered CoP is formed; ``zmp_ref`` (n,) planned ZMP
     [m]; ``grf_ref`` (n, 2) planned ground reaction [N]; ``stage`` (n,);
     ``fell`` (n,) a non-foot geom touches the floor; ``friction`` (n,) the
     largest |F_t / F_n| of a contact carrying more than 1 % of body weight;
@@ -41,6 +43,7 @@ class ReplayRecord:
     q_ref: np.ndarray
     cop: np.ndarray
     grf: np.ndarray
+    cop_moment: np.ndarray
     zmp_ref: np.ndarray
     grf_ref: np.ndarray
     stage: np.ndarray
@@ -116,6 +119,7 @@ def replay(plan: Plan, model: mujoco.MjModel | None = None, loads=None) -> Repla
     rec_q = np.zeros((n + 1, body.n_coordinates))
     cop = np.full(n + 1, np.nan)
     grf = np.zeros((n + 1, 2))
+    cop_moment = np.zeros(n + 1)
     fell = np.zeros(n + 1, bool)
     friction = np.zeros(n + 1)
     points = np.zeros((n + 1, 4, 2))
@@ -141,6 +145,7 @@ def replay(plan: Plan, model: mujoco.MjModel | None = None, loads=None) -> Repla
             if world[2] > 0.01 * weight:
                 friction[k] = max(friction[k], abs(world[0]) / world[2])
         grf[k] = (fx_sum, fz_sum)
+        cop_moment[k] = moment
         if fz_sum > 1e-6 * weight:
             cop[k] = moment / fz_sum
         if k == n:
@@ -151,6 +156,7 @@ def replay(plan: Plan, model: mujoco.MjModel | None = None, loads=None) -> Repla
         data.qfrc_applied[act_dof] += kv * qd[k + 1, act_coord]
         mujoco.mj_step(model, data)
     grf_ref = np.column_stack([planned.tangential, planned.normal])
-    return ReplayRecord(t=t, q=rec_q, q_ref=q, cop=cop, grf=grf, zmp_ref=planned.x, grf_ref=grf_ref,
+    return ReplayRecord(t=t, q=rec_q, q_ref=q, cop=cop, grf=grf, cop_moment=cop_moment, zmp_ref=planned.x,
+                        grf_ref=grf_ref,
                         stage=plan.stage_at(t), fell=fell, friction=friction, points=points,
                         wall_time_s=time.perf_counter() - start)
