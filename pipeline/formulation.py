@@ -69,7 +69,7 @@ class Options:
     slip_tolerance: float = 5e-3
     zmp_margin: float = 0.0
     min_normal_force: float = 0.1
-    clearance: float = 0.0
+    clearance: float = 0.01
     friction_use: float = 1.0
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5

@@ -66,17 +66,19 @@ def check_gradients(problem: Problem, x: np.ndarray, columns: int = 40, seed: in
     return checks
 
 
-KINEMATIC_FAMILIES = ("stance_height", "no_slip", "clearance")
+KINEMATIC_FAMILIES = ("stance_height", "no_slip")
 
 
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
             log=None, gradient_check: bool = False) -> Prediction:
     """Optimize the motion of a scenario from its generic initial guess, by continuation.
 
-    Phase 1 (``kinematic``): the stance, no-slip, clearance, boundary and
-    total-time constraints with the regularization terms only (no stability
-    cost, no ZMP constraints); it turns the template into a kinematically
-    feasible, smooth motion.  Phase 2 (``full``): the whole problem from there.
+    Phase 1 (``kinematic``): the stance, no-slip, boundary and total-time
+    constraints with the regularization terms only (no stability cost, no
+    ZMP, friction or clearance constraints); it turns the template into a
+    kinematically feasible, smooth motion.  Phase 2 (``full``): the whole
+    problem from there.  (With the clearance in phase 1, push-250 took 327
+    phase-1 iterations instead of 32.)
     ``max_iterations`` applies to each phase.
     """
     start = time.perf_counter()

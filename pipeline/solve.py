@@ -22,6 +22,10 @@ BACKENDS = ("scipy-slsqp", "nlopt-slsqp", "ipopt")
 #: Constraint scale per family [its unit]: a scaled violation of 1 is this much.
 SCALES = {"zmp_support": 0.01, "normal_force": 100.0, "friction": 100.0, "stance_height": 1e-3, "no_slip": 1e-2,
           "clearance": 1e-2, "boundary": 1e-3, "total_time": 1e-2}
+#: Levenberg-style damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal entry.
+#: The Hessian lacks the constraints' curvature; undamped, IPOPT took wandering steps on push-500 with the
+#: clearance profile (500 iterations, not converged); with 1e-5 it converges in ~100.
+HESSIAN_DAMPING = 1e-5
 #: A solution is feasible when every family's violation is at most this [its unit].
 FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "friction": 1.0, "stance_height": 1e-4, "no_slip": 1e-3,
                "clearance": 1e-4, "boundary": 1e-4, "total_time": 1e-6, "bounds": 1e-9}
@@ -334,6 +338,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
     cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
     count = [0]
     tril = _hessian_structure(problem)
+    damping = HESSIAN_DAMPING
     hessian_mode = "exact" if gauss_newton else "limited-memory"
 
     class _NLP:
@@ -357,7 +362,9 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
             return tril
 
         def hessian(self, x, lagrange, obj_factor):
-            return obj_factor * nlp.f_scale * problem.cost_hessian(x)[tril]
+            H = nlp.f_scale * problem.cost_hessian(x)
+            H[np.diag_indices_from(H)] += damping * np.abs(np.diag(H)).max()
+            return obj_factor * H[tril]
 
         def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                          regularization_size, alpha_du, alpha_pr, ls_trials):
