@@ -117,6 +117,18 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    """Optimize, then validate the result directory: one exit code."""
+    code = _cmd_optimize(args)
+    if code != EXIT_OK:
+        return code
+    from pipeline.scenario import load_scenario
+
+    args.directory = args.output or f"runs/{load_scenario(args.scenario).name}"
+    args.threshold = None
+    return _cmd_validate(args)
+
+
 def _print_summary(summary: dict, out: str) -> None:
     print(f"status {summary['status']} ({summary['message']}); {summary['iterations']} iterations, "
           f"{summary['evaluations']} evaluations, {summary['wall_time_s']:.2f} s")
@@ -167,6 +179,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
     p.set_defaults(run=_cmd_validate)
+
+    p = sub.add_parser("run", help="optimize a scenario, then validate it in MuJoCo (validation experimental)")
+    p.add_argument("scenario", help="built-in scenario name or YAML file")
+    p.add_argument("-o", "--output", help="output directory [runs/<name>]")
+    p.add_argument("--backend", choices=["ipopt", "scipy-slsqp", "nlopt-slsqp"], help="optimizer [scenario's]")
+    p.add_argument("--max-iterations", type=int, help="iteration limit [scenario's]")
+    p.add_argument("--check-gradients", action="store_true", help="check the derivatives first")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--quiet", action="store_true", help="print nothing but errors and the check table")
+    g.add_argument("--verbose", action="store_true", help="print every iteration")
+    p.set_defaults(run=_cmd_run)
     return parser
 
 

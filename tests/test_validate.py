@@ -90,3 +90,79 @@ def test_validate_command_writes_validation_json(walk_dir, tmp_path):
     assert code == (0 if doc["passed"] else 3)
     assert set(doc["checks"]) == set(DEFAULT_THRESHOLDS)
     assert doc["checks"]["zmp_inverse_max_err_m"]["passed"]
+
+
+# --- negative controls: a physically wrong trajectory must fail the replay checks --------------
+
+@pytest.fixture(scope="module")
+def pickup_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pickup")
+    write_results(optimized("pickup-250"), out)
+    return out
+
+
+def _copy(src, dst):
+    shutil.copytree(src, dst)
+    return dst
+
+
+def _rewrite_solution(run, **changes):
+    sol = dict(np.load(run / "solution.npz"))
+    sol.update(changes)
+    np.savez(run / "solution.npz", **sol)
+
+
+def test_the_positive_control_passes(pickup_dir):
+    """pickup-250 is the scenario whose replay passes every check: the controls below start from it."""
+    from validate.compare import validate_plan
+
+    validation = validate_plan(load_plan(pickup_dir))
+    assert validation.passed, validation.failed()
+
+
+def test_played_30_percent_faster_fails(pickup_dir, tmp_path, capsys):
+    from pipeline.cli import main
+
+    run = _copy(pickup_dir, tmp_path / "fast")
+    sol = np.load(run / "solution.npz")
+    _rewrite_solution(run, knots=sol["knots"] * 0.7, stage_durations=sol["stage_durations"] * 0.7)
+    assert main(["validate", str(run)]) == 3
+    err = capsys.readouterr().err
+    assert "validation failed:" in err and "cop_zmp_rms" in err
+
+
+def test_trunk_leaned_back_fails(pickup_dir, tmp_path, capsys):
+    from pipeline.body import COORDINATES
+    from pipeline.cli import main
+
+    run = _copy(pickup_dir, tmp_path / "back")
+    ctrl = np.load(run / "solution.npz")["control_points"].copy()
+    ctrl[:, COORDINATES.index("trunk")] += 0.3
+    _rewrite_solution(run, control_points=ctrl)
+    assert main(["validate", str(run)]) == 3
+    assert "validation failed:" in capsys.readouterr().err
+
+
+def test_a_loaded_motion_validated_without_its_load_fails(pickup_dir, tmp_path, capsys):
+    """The motion planned for 250 N in the hands, in a consistent directory that claims no load."""
+    from dataclasses import replace
+
+    from pipeline.cli import main
+
+    run = _copy(pickup_dir, tmp_path / "unloaded")
+    result = json.loads((run / "result.json").read_text())
+    result["scenario"]["loads"] = []
+    (run / "result.json").write_text(json.dumps(result))
+    plan_scenario = load_plan(pickup_dir).scenario
+    unloaded = replace(plan_scenario, loads=())
+    write_mjcf(unloaded.body(), unloaded, run / "model.xml")
+    assert main(["validate", str(run)]) == 3
+    assert "validation failed:" in capsys.readouterr().err
+
+
+def test_run_optimizes_then_validates_pickup(tmp_path):
+    from pipeline.cli import main
+
+    assert main(["run", "pickup-250", "-o", str(tmp_path), "--quiet"]) == 0
+    assert json.loads((tmp_path / "validation.json").read_text())["passed"] is True
+    assert json.loads((tmp_path / "result.json").read_text())["converged"] is True
