@@ -145,6 +145,21 @@ def _check_range(option: str, value, bounds) -> None:
         raise InputError("command line", option, f"expected a value in [{bounds[0]:g}, {bounds[1]:g}], got {value:g}")
 
 
+def _optimize_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``optimize`` (and ``run``)."""
+    from pipeline.solve import BACKENDS
+
+    p.add_argument("scenario", help="built-in scenario name or YAML file")
+    p.add_argument("-o", "--output", help="output directory [runs/<name>]")
+    p.add_argument("--backend", choices=list(BACKENDS), help="optimizer [scenario's]")
+    p.add_argument("--max-iterations", type=int, help="iteration limit per continuation phase [scenario's]")
+    p.add_argument("--check-gradients", action="store_true",
+                   help="check the analytical derivatives against finite differences at the initial guess")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--quiet", action="store_true", help="print nothing but errors (and run's check table)")
+    g.add_argument("--verbose", action="store_true", help="print every iteration")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gaitzmp", description="Predict gait-driven human motion by ZMP-based "
                      "optimization and validate it in MuJoCo.")
@@ -163,15 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_scenarios)
 
     p = sub.add_parser("optimize", help="optimize the motion of a scenario and write the result files")
-    p.add_argument("scenario", help="built-in scenario name or YAML file")
-    p.add_argument("-o", "--output", help="output directory [runs/<name>]")
-    p.add_argument("--backend", choices=["ipopt", "scipy-slsqp", "nlopt-slsqp"], help="optimizer [scenario's]")
-    p.add_argument("--max-iterations", type=int, help="iteration limit [scenario's]")
-    p.add_argument("--check-gradients", action="store_true",
-                   help="check the analytical derivatives against finite differences at the initial guess")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--quiet", action="store_true", help="print nothing but errors")
-    g.add_argument("--verbose", action="store_true", help="print every iteration")
+    _optimize_arguments(p)
     p.set_defaults(run=_cmd_optimize)
 
     p = sub.add_parser("validate", help="replay an optimize output directory in MuJoCo and check it "
@@ -180,15 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
     p.set_defaults(run=_cmd_validate)
 
-    p = sub.add_parser("run", help="optimize a scenario, then validate it in MuJoCo (validation experimental)")
-    p.add_argument("scenario", help="built-in scenario name or YAML file")
-    p.add_argument("-o", "--output", help="output directory [runs/<name>]")
-    p.add_argument("--backend", choices=["ipopt", "scipy-slsqp", "nlopt-slsqp"], help="optimizer [scenario's]")
-    p.add_argument("--max-iterations", type=int, help="iteration limit [scenario's]")
-    p.add_argument("--check-gradients", action="store_true", help="check the derivatives first")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--quiet", action="store_true", help="print nothing but errors and the check table")
-    g.add_argument("--verbose", action="store_true", help="print every iteration")
+    p = sub.add_parser("run", help="optimize a scenario, then validate it in MuJoCo")
+    _optimize_arguments(p)
     p.set_defaults(run=_cmd_run)
     return parser
 

@@ -99,8 +99,7 @@ class ZMPModel:
         zmp = num / normal
         if data.jac is None:
             return ZMPData(zmp, normal, tangential, {}, {}, {})
-        J, Jv, Jaq, Jaqd = data.jac, data.dvel_dq, data.dacc_dq, data.dacc_dqd
-        del Jv  # velocities enter only through the accelerations
+        J, Jaq, Jaqd = data.jac, data.dacc_dq, data.dacc_dqd      # velocities enter via the accelerations
         Jm, Jb = J[:, :nm], J[:, nm:]                          # (n, M, 2, 13)
         ein = np.einsum
         dnormal = {"q": ein("nmk,m->nk", Jaq[:, :nm, 1], m),
