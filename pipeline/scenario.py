@@ -18,6 +18,7 @@ optional; defaults in brackets)::
     samples_per_stage: 10                                   # [10]
     optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}
     formulation: {spans_per_stage: 3, posture_weight: 0.1}  # see pipeline.formulation.Options
+    validation: {cop_zmp_rms_m: 0.02}                       # thresholds of gaitzmp validate
 """
 
 from __future__ import annotations
@@ -35,6 +36,22 @@ from pipeline.zmp import AppliedLoad
 STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
 NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
+#: Checks of ``gaitzmp validate`` (validate/compare.py) and their default thresholds; a scenario's
+#: ``validation`` section overrides them (``required_friction`` defaults to the ground's friction).
+VALIDATION_THRESHOLDS = {
+    "zmp_inverse_max_err_m": 1e-6,
+    "cop_zmp_rms_m": 0.02,
+    "cop_zmp_rms_single_support_m": 0.01,
+    "cop_zmp_rms_double_support_m": 0.03,
+    "cop_zmp_max_m": 0.15,
+    "grf_rms_rel_err": 0.25,
+    "root_drift_m": 0.05,
+    "tracking_max_err_rad": 0.1,
+    "slip_max_m": 0.01,
+    "required_friction": None,
+    "fell": False,
+    "cop_zmp_rms_unfiltered_m": float("inf"),
+}
 #: formulation options: key -> (type, low, high); see pipeline.formulation.Options
 FORMULATION_KEYS = {
     "spans_per_stage": (int, 1, 8), "constraint_form": (str, None, None),
@@ -75,6 +92,7 @@ class Scenario:
     samples_per_stage: int = 10
     optimizer: dict = field(default_factory=dict)
     formulation: dict = field(default_factory=dict)
+    validation: dict = field(default_factory=dict)
 
     def body(self) -> Body:
         """The body model scaled to this scenario's mass and height."""
@@ -110,7 +128,8 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     """Validate a parsed scenario document and resolve its defaults."""
     r = Reader(source)
     top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary",
-                              "samples_per_stage", "optimizer", "formulation"}, {"name", "stepping", "boundary"})
+                              "samples_per_stage", "optimizer", "formulation", "validation"},
+                    {"name", "stepping", "boundary"})
     name = r.string(top["name"], "name")
     body_doc = r.mapping(top.get("body", {}), "body", {"model", "mass", "height"})
     model = r.string(body_doc.get("model", "human13"), "body.model")
@@ -137,10 +156,25 @@ def parse_scenario(doc: object, source: str) -> Scenario:
                  "tolerance": r.number(opt.get("tolerance", 1e-6), "optimizer.tolerance", 0.0, 1.0,
                                        low_open=True)}
     formulation = _parse_formulation(r, top.get("formulation", {}))
+    validation = _parse_validation(r, top.get("validation", {}))
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
                     total_time=total, boundary=boundary, samples_per_stage=samples, optimizer=optimizer,
-                    formulation=formulation)
+                    formulation=formulation, validation=validation)
+
+
+def _parse_validation(r: Reader, doc: object) -> dict:
+    d = r.mapping(doc, "validation", set(VALIDATION_THRESHOLDS))
+    out = {}
+    for key, value in d.items():
+        f = f"validation.{key}"
+        if key == "fell":
+            if not isinstance(value, bool):
+                raise r.fail(f, f"expected true or false, got {value!r}")
+            out[key] = value
+        else:
+            out[key] = r.number(value, f, 0.0)
+    return out
 
 
 def _parse_formulation(r: Reader, doc: object) -> dict:
@@ -221,7 +255,7 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
     """A Scenario from its resolved form (``result.json``'s ``scenario``), checked like a scenario file."""
     r = Reader(source)
     keys = {f for f in Scenario.__dataclass_fields__}
-    doc = r.mapping(d, "scenario", keys, keys - {"source"})
+    doc = r.mapping(d, "scenario", keys, keys - {"source", "validation"})
     loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"])
                   for ld in r.sequence(doc["loads"], "scenario.loads"))
     boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
@@ -231,4 +265,4 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
                     duration_bounds={k: tuple(v) for k, v in doc["duration_bounds"].items()},
                     total_time=doc["total_time"], boundary=boundary,
                     samples_per_stage=int(doc["samples_per_stage"]), optimizer=dict(doc["optimizer"]),
-                    formulation=dict(doc["formulation"]))
+                    formulation=dict(doc["formulation"]), validation=dict(doc.get("validation", {})))

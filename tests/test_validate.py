@@ -166,3 +166,29 @@ def test_run_optimizes_then_validates_pickup(tmp_path):
     assert main(["run", "pickup-250", "-o", str(tmp_path), "--quiet"]) == 0
     assert json.loads((tmp_path / "validation.json").read_text())["passed"] is True
     assert json.loads((tmp_path / "result.json").read_text())["converged"] is True
+
+
+def test_thresholds_come_from_the_scenario_then_the_command_line(walk_dir, tmp_path):
+    from pipeline.cli import main
+
+    run = _copy(walk_dir, tmp_path / "run")
+    result = json.loads((run / "result.json").read_text())
+    result["scenario"]["validation"] = {"root_drift_m": 1e-9}
+    (run / "result.json").write_text(json.dumps(result))
+    assert main(["validate", str(run)]) == 3
+    doc = json.loads((run / "validation.json").read_text())
+    assert doc["checks"]["root_drift_m"]["threshold"] == 1e-9 and not doc["checks"]["root_drift_m"]["passed"]
+    main(["validate", str(run), "--threshold", "root_drift_m=10"])
+    doc = json.loads((run / "validation.json").read_text())
+    assert doc["checks"]["root_drift_m"]["threshold"] == 10.0 and doc["checks"]["root_drift_m"]["passed"]
+
+
+def test_push_250_replay_checks_run_end_to_end(tmp_path):
+    """CI runs the physics checks of push-250 too; its replay does not pass yet (see the README)."""
+    from pipeline.cli import main
+
+    write_results(optimized("push-250"), tmp_path)
+    code = main(["validate", str(tmp_path)])
+    doc = json.loads((tmp_path / "validation.json").read_text())
+    assert code == (0 if doc["passed"] else 3)
+    assert doc["checks"]["zmp_inverse_max_err_m"]["passed"] and not doc["checks"]["fell"]["value"]

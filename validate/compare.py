@@ -11,26 +11,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.kinematics import Kinematics
+from pipeline.scenario import VALIDATION_THRESHOLDS
 from pipeline.zmp import ZMPModel, gravity_vector
 from validate.inverse import inverse_zmp
 from validate.plan import Plan
 from validate.replay import FOOT_KEYS, ReplayRecord, replay
 
-#: check -> (threshold, "max" (value <= threshold passes) or "bool" (False passes)); units in the name.
-DEFAULT_THRESHOLDS = {
-    "zmp_inverse_max_err_m": 1e-6,
-    "cop_zmp_rms_m": 0.02,
-    "cop_zmp_rms_single_support_m": 0.01,
-    "cop_zmp_rms_double_support_m": 0.03,
-    "cop_zmp_max_m": 0.15,
-    "grf_rms_rel_err": 0.25,
-    "root_drift_m": 0.05,
-    "tracking_max_err_rad": 0.1,
-    "slip_max_m": 0.01,
-    "required_friction": None,          # the scenario's friction coefficient
-    "fell": False,
-    "cop_zmp_rms_unfiltered_m": float("inf"),      # reported, not a pass/fail check
-}
+#: check -> default threshold (a number: value <= threshold passes; a bool: the value must equal it).
+DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
 DENSE_STEP_S = 0.001
 #: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
 #: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
@@ -133,6 +121,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None, loads=None) -> Val
     """Run both checks on a plan; ``loads`` replaces the replay's loads (for negative controls)."""
     limits = dict(DEFAULT_THRESHOLDS)
     limits["required_friction"] = plan.scenario.friction
+    limits.update(plan.scenario.validation)          # the scenario's, then the command line's
     limits.update(thresholds or {})
     zmp_err, parts = inverse_check(plan)
     rec = replay(plan, loads=loads)
