@@ -50,7 +50,8 @@ VALIDATION_THRESHOLDS = {
     "slip_max_m": 0.01,
     "required_friction": None,
     "fell": False,
-    "cop_zmp_rms_unfiltered_m": float("inf"),
+    "cop_zmp_rms_unfiltered_m": float("inf"),      # reported, not a pass/fail check
+    "contact_friction_max": float("inf"),          # reported: largest |F_t / F_n| of one contact
 }
 #: formulation options: key -> (type, low, high); see pipeline.formulation.Options
 FORMULATION_KEYS = {

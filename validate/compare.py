@@ -112,7 +112,10 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "cop_zmp_rms_double_support_m": rms(loaded & ~single),
             "cop_zmp_max_m": float(np.max(np.abs(err[loaded]))) if np.any(loaded) else float("nan"),
             "grf_rms_rel_err": grf_rel, "root_drift_m": drift, "tracking_max_err_rad": tracking,
-            "slip_max_m": slip, "required_friction": float(np.max(rec.friction[use])),
+            "slip_max_m": slip,
+            "required_friction": float(np.max(np.abs(grf[loaded, 0]) / grf[loaded, 1])) if np.any(loaded)
+            else float("nan"),
+            "contact_friction_max": float(np.max(rec.friction[use])),
             "fell": bool(np.any(rec.fell)),
             "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2)))}
 
