@@ -21,4 +21,4 @@ class InputError(ValueError):
         self.field = field
         self.message = message
         where = f"{self.source}: {field}" if field else self.source
-        super().__init__(f"{where}: {message}")
+        super().__init__(" ".join(f"{where}: {message}".splitlines()))

@@ -48,7 +48,7 @@ class Reader:
                 near = difflib.get_close_matches(str(key), sorted(allowed), n=1)
                 hint = f" (did you mean '{near[0]}'?)" if near else ""
                 choices = ", ".join(sorted(allowed))
-                raise self.fail(join(field, str(key)), f"unknown key{hint}; expected one of: {choices}")
+                raise self.fail(join(field, printable(key)), f"unknown key{hint}; expected one of: {choices}")
         for key in sorted(required):
             if key not in value:
                 raise self.fail(join(field, key), "missing required key")
@@ -115,6 +115,12 @@ EXPONENT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 def join(field: str, key: str) -> str:
     return f"{field}.{key}" if field else key
+
+
+def printable(key: Any) -> str:
+    """A key as it can stand in a one-line message (repr when it has control characters)."""
+    text = str(key)
+    return text if text.isprintable() and text.strip() == text and text else repr(key)
 
 
 def describe(value: Any) -> str:

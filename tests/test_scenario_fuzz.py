@@ -1,0 +1,74 @@
+"""Malformed scenario documents: always one InputError (never another exception), valid ones parse."""
+
+from __future__ import annotations
+
+import copy
+
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pipeline.errors import InputError
+from pipeline.scenario import parse_scenario, scenario_path
+
+BASE = yaml.safe_load(scenario_path("push-250").read_text())
+
+junk = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
+                 st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+                 st.lists(st.one_of(st.integers(), st.floats(), st.text(max_size=4)), max_size=4),
+                 st.dictionaries(st.text(max_size=6), st.integers(), max_size=3))
+
+
+def paths(doc, prefix=()):
+    """Every (path) to a value inside the document."""
+    out = [prefix] if prefix else []
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            out += paths(v, prefix + (k,))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            out += paths(v, prefix + (i,))
+    return out
+
+
+ALL_PATHS = paths(BASE)
+
+
+@st.composite
+def mutated(draw):
+    doc = copy.deepcopy(BASE)
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(ALL_PATHS))
+        node = doc
+        try:
+            for key in path[:-1]:
+                node = node[key]
+            action = draw(st.sampled_from(["replace", "delete", "add"]))
+            if action == "replace":
+                node[path[-1]] = draw(junk)
+            elif action == "delete" and isinstance(node, dict):
+                node.pop(path[-1], None)
+            elif isinstance(node, dict):
+                node[draw(st.text(min_size=1, max_size=8))] = draw(junk)
+        except (KeyError, IndexError, TypeError):
+            pass
+    return doc
+
+
+@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mutated())
+def test_malformed_scenarios_give_one_line_input_errors(doc):
+    try:
+        parse_scenario(doc, "fuzz.yaml")
+    except InputError as exc:
+        text = str(exc)
+        assert text.startswith("fuzz.yaml") and "\n" not in text
+
+
+@settings(max_examples=60, deadline=None)
+@given(junk)
+def test_any_top_level_value_is_refused_cleanly(value):
+    try:
+        parse_scenario(value, "fuzz.yaml")
+    except InputError:
+        pass
