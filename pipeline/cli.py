@@ -201,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"gaitzmp: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except KeyboardInterrupt:                 # outside a solve (which keeps its best point itself)
+        print("gaitzmp: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -110,14 +110,21 @@ def test_sigint_keeps_the_best_point_and_exits_130(tmp_path):
     import time
 
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "pipeline.cli", "optimize", "push-500", "-o", str(out),
+    long = tmp_path / "long.yaml"
+    pattern = (["LDS", "LSS", "RDS", "RSS"] * 6)[:21]
+    long.write_text(yaml.safe_dump({
+        "name": "long", "loads": [{"point": "shoulder", "force": [-300.0, 0.0]}],
+        "stepping": {"pattern": pattern, "total_time": 6.0},
+        "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_toe", "at": "end", "x": 5.0}]}))
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline.cli", "optimize", str(long), "-o", str(out),
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)
+    time.sleep(4.0)                 # well inside the solve of this 21-stage problem (template ~1 s)
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=120)
     if proc.returncode == 0:
         pytest.skip("the solve finished before the signal arrived")
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
     result = json.loads((out / "result.json").read_text())
     assert result["status"] == "interrupted"
     assert (out / "solution.npz").is_file() and (out / "trajectory.csv").is_file()
