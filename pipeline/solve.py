@@ -72,6 +72,12 @@ class SolveResult:
         return self.status is Status.CONVERGED
 
 
+def constraint_scale(term) -> float:
+    """A term's scale (SCALES; squared for the integral form, whose rows are squared violations)."""
+    s = SCALES.get(term.name.replace("_integral", ""), 1.0)
+    return s * s if term.name.endswith("_integral") else s
+
+
 def scaled_violation(violations: dict) -> float:
     """Largest violation relative to its feasibility tolerance (<= 1 is feasible)."""
     return max(v / FEASIBILITY.get(k, 1e-6) for k, v in violations.items())
@@ -85,9 +91,7 @@ class _Scaled:
         rows_eq, rows_in = [], []
         for term in problem.constraints:
             lo, hi = term.bounds()
-            s = SCALES.get(term.name.replace("_integral", ""), 1.0)
-            if term.name.endswith("_integral"):
-                s = s * s
+            s = constraint_scale(term)
             eq = lo == hi
             rows_eq.append((term, np.flatnonzero(eq), s))
             rows_in.append((term, np.flatnonzero(~eq & np.isfinite(lo)), np.flatnonzero(~eq & np.isfinite(hi)), s))
@@ -318,7 +322,7 @@ def _hessian_structure(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return rows[keep], cols[keep]
 
 
-def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_newton=True):
+def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     try:
         import cyipopt
     except ImportError:
@@ -330,8 +334,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
     cl, cu, scale = [], [], []
     for term, _, _ in blocks:
         tlo, thi = term.bounds()
-        s = SCALES.get(term.name.replace("_integral", ""), 1.0)
-        s = s * s if term.name.endswith("_integral") else s
+        s = constraint_scale(term)
         cl.append(tlo / s)
         cu.append(thi / s)
         scale.append(np.full(len(tlo), s))
@@ -339,7 +342,6 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
     count = [0]
     tril = _hessian_structure(problem)
     damping = HESSIAN_DAMPING
-    hessian_mode = "exact" if gauss_newton else "limited-memory"
 
     class _NLP:
         def objective(self, x):
@@ -377,7 +379,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, gauss_n
     solver = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=_NLP(),
                              lb=np.where(np.isfinite(lo), lo, -big), ub=np.where(np.isfinite(hi), hi, big),
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
-    for key, value in (("hessian_approximation", hessian_mode), ("print_level", 0),
+    for key, value in (("hessian_approximation", "exact"), ("print_level", 0),
                        ("max_iter", int(max_iterations)), ("tol", float(tolerance)),
                        ("constr_viol_tol", 5e-3), ("acceptable_tol", 5e-2), ("acceptable_iter", 5),
                        ("acceptable_constr_viol_tol", 5e-3), ("acceptable_obj_change_tol", 1e-3),

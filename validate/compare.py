@@ -49,9 +49,9 @@ class Validation:
         return [c.name for c in self.checks if not c.passed]
 
 
-def inverse_check(plan: Plan, model=None) -> tuple[float, dict]:
+def inverse_check(plan: Plan) -> tuple[float, dict]:
     """Largest |MuJoCo inverse-dynamics ZMP - predicted ZMP| [m] at the samples and on a 1 ms grid."""
-    model = model or plan.model
+    model = plan.model
     total = plan.total_time
     samples = np.concatenate([plan.stage_times[j] + np.linspace(0, 1, plan.scenario.samples_per_stage + 1)
                               * plan.durations[j] for j in range(len(plan.durations))])
@@ -120,14 +120,14 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2)))}
 
 
-def validate_plan(plan: Plan, thresholds: dict | None = None, loads=None) -> Validation:
-    """Run both checks on a plan; ``loads`` replaces the replay's loads (for negative controls)."""
+def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
+    """Run both checks on a plan; ``thresholds`` override the scenario's and the defaults."""
     limits = dict(DEFAULT_THRESHOLDS)
     limits["required_friction"] = plan.scenario.friction
     limits.update(plan.scenario.validation)          # the scenario's, then the command line's
     limits.update(thresholds or {})
     zmp_err, parts = inverse_check(plan)
-    rec = replay(plan, loads=loads)
+    rec = replay(plan)
     values = {"zmp_inverse_max_err_m": zmp_err, **replay_metrics(plan, rec)}
     checks = []
     for name, value in values.items():
@@ -135,8 +135,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None, loads=None) -> Val
         if isinstance(limit, bool):
             passed = bool(value) == limit
         else:
-            passed = bool(np.isfinite(value)) and value <= limit * (1 + 1e-9) if name != "required_friction" \
-                else value <= limit + 1e-9
+            passed = bool(np.isfinite(value)) and value <= limit * (1 + 1e-9)
         checks.append(Check(name, value, limit, passed))
     return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s})
 

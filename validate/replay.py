@@ -88,14 +88,14 @@ def feed_forward(plan: Plan, model: mujoco.MjModel, t: np.ndarray, q, qd, qdd, z
     return tau
 
 
-def replay(plan: Plan, model: mujoco.MjModel | None = None, loads=None) -> ReplayRecord:
-    """Simulate the plan from its initial state; ``loads`` overrides the scenario's (None = the scenario's)."""
+def replay(plan: Plan) -> ReplayRecord:
+    """Simulate the plan, in its own model, from its initial state."""
     import time
 
     start = time.perf_counter()
-    model = model or plan.model
+    model = plan.model
     body = plan.body
-    loads = plan.scenario.loads if loads is None else loads
+    loads = plan.scenario.loads
     dt = model.opt.timestep
     n = int(round(plan.total_time / dt))
     t = np.arange(n + 1) * dt
