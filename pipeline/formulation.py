@@ -57,6 +57,10 @@ class Options:
     smoothness_weight : float
         Weight of the acceleration regularization ``sum ||qdd||^2 dt``
         (makes the motion smooth; 0 = the paper's cost alone).
+    com_acceleration_weight : float
+        Weight of ``sum ||a_CoM / g||^2 dt`` (see ``ComAccelerationCost``):
+        keeps the whole body's centre of mass from being thrown about, which
+        the stability cost alone rewards under large loads (0 = off).
     posture_weight : float
         Weight of ``sum ||q - q_ref||^2 dt``, the distance from a reference
         motion (the gait template of the initial guess) at each sample;
@@ -67,12 +71,13 @@ class Options:
     constraint_form: str = "per-sample"
     stance_tolerance: float = 5e-4
     slip_tolerance: float = 5e-3
-    zmp_margin: float = 0.0
+    zmp_margin: float = 0.02
     min_normal_force: float = 0.1
     clearance: float = 0.01
     friction_use: float = 1.0
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5
+    com_acceleration_weight: float = 0.03
     posture_weight: float = 0.1
 
 
@@ -267,6 +272,52 @@ class SmoothnessCost(Term):
         return _coordinate_gauss_newton(ev, ev.basis.N2, ev.dqdd)
 
 
+class ComAccelerationCost(Term):
+    """Whole-body centre-of-mass acceleration ``sum_j sum_p w_p ||a_CoM(t_jp) / g||^2 dt_j`` [s].
+
+    By Newton, ``m a_CoM = F_ground + sum F_load + m g``, so the residual is
+    the ground reaction's departure from the static one,
+    ``r = (F_ground - F_static) / (m |g|)`` with both components (tangential,
+    normal) of the ground frame (Eq. 6-7 numerators and denominator).
+    """
+
+    name, unit, kind = "com_acceleration", "s", "cost"
+
+    def _residuals(self, ev: Evaluation):
+        pr = self.problem
+        weight = pr.body.mass * np.linalg.norm(pr.zmp_model.gravity)
+        static = pr.zmp_model.static_reaction(pr.body.mass)
+        z = ev.zmp
+        return weight, ((z.tangential - static[0]) / weight, z.dtangential), ((z.normal - static[1]) / weight,
+                                                                            z.dnormal)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        w = pr.samples.weight * ev.dt
+        weight, *parts = self._residuals(ev)
+        sq = sum(r ** 2 for r, _ in parts)
+        jac = np.zeros(pr.layout.n)
+        for r, d in parts:
+            c = (2.0 * r * w / weight)[:, None]
+            jac += ev.chain(rows, c * d["q"], c * d["qd"], c * d["qdd"]).sum(axis=0)
+        jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * sq,
+                                                   minlength=pr.layout.n_stages) / pr.samples.per_stage
+        return TermValue(np.array([w @ sq]), jac[None, :])
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        """``sum 2 w dt grad(r) grad(r)^T`` over both residual components."""
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        c = 2.0 * pr.samples.weight * ev.dt
+        weight, *parts = self._residuals(ev)
+        H = np.zeros((pr.layout.n, pr.layout.n))
+        for _, d in parts:
+            g = ev.chain(rows, d["q"], d["qd"], d["qdd"]) / weight
+            H += (g * c[:, None]).T @ g
+        return H
+
+
 class _PairPerSample(Term):
     """Two rows per sample (a lower and an upper side, both written as ``g >= lower``)."""
 
@@ -282,13 +333,31 @@ class _PairPerSample(Term):
         return np.full(m, self.lower()), np.full(m, np.inf)
 
 
+#: Fraction of a stage over which the ZMP margin ramps up from 0 (see ``ZMPSupport``).
+MARGIN_RAMP = 0.25
+
+
 class ZMPSupport(_PairPerSample):
-    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m]."""
+    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m].
+
+    At a stage change the ZMP passes over the point both supports share (the
+    leading point of one stage is the trailing point of the next), so the
+    margin of the trailing side ramps up from 0 over the first
+    ``MARGIN_RAMP`` of a stage and that of the leading side down to 0 over
+    its last ``MARGIN_RAMP``: ``margin * min(1, s / MARGIN_RAMP)`` and
+    ``margin * min(1, (1 - s) / MARGIN_RAMP)``, ``s`` the sample's position in
+    its stage (0..1).
+    """
 
     name, unit = "zmp_support", "m"
 
-    def lower(self) -> float:
-        return self.problem.options.zmp_margin
+    def bounds(self):
+        pr = self.problem
+        s = pr.samples.p / pr.samples.per_stage
+        m = pr.options.zmp_margin
+        lower = m * np.minimum(1.0, s / MARGIN_RAMP)
+        upper = m * np.minimum(1.0, (1.0 - s) / MARGIN_RAMP)
+        return np.concatenate([lower, upper]), np.full(2 * len(s), np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         pr = self.problem
@@ -616,6 +685,8 @@ class Problem:
             self.costs.append((self.options.stability_weight, StabilityCost(self)))
         if self.options.smoothness_weight:
             self.costs.append((self.options.smoothness_weight, SmoothnessCost(self)))
+        if self.options.com_acceleration_weight:
+            self.costs.append((self.options.com_acceleration_weight, ComAccelerationCost(self)))
         self.reference = reference
         if self.options.posture_weight and reference is not None:
             self.costs.append((self.options.posture_weight, PostureCost(self)))

@@ -50,6 +50,7 @@ VALIDATION_THRESHOLDS = {
     "slip_max_m": 0.01,
     "required_friction": None,
     "fell": False,
+    "replay_completed": True,
     "cop_zmp_rms_unfiltered_m": float("inf"),      # reported, not a pass/fail check
     "contact_friction_max": float("inf"),          # reported: largest |F_t / F_n| of one contact
 }
@@ -59,7 +60,8 @@ FORMULATION_KEYS = {
     "stance_tolerance": (float, 0.0, 0.01), "slip_tolerance": (float, 0.0, 0.1),
     "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
     "clearance": (float, 0.0, 0.1), "friction_use": (float, 0.01, 1.0), "stability_weight": (float, 0.0, 1e6),
-    "smoothness_weight": (float, 0.0, 1e6), "posture_weight": (float, 0.0, 1e6),
+    "smoothness_weight": (float, 0.0, 1e6), "com_acceleration_weight": (float, 0.0, 1e6),
+    "posture_weight": (float, 0.0, 1e6),
 }
 MAX_SLOPE_RAD = 1.2
 
@@ -169,7 +171,7 @@ def _parse_validation(r: Reader, doc: object) -> dict:
     out = {}
     for key, value in d.items():
         f = f"validation.{key}"
-        if key == "fell":
+        if isinstance(VALIDATION_THRESHOLDS[key], bool):
             if not isinstance(value, bool):
                 raise r.fail(f, f"expected true or false, got {value!r}")
             out[key] = value

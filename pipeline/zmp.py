@@ -79,6 +79,13 @@ class ZMPModel:
         #: points needed: the masses, then the load points
         self.points = np.concatenate([kinematics.mass_index, self.load_index])
 
+    def static_reaction(self, mass: float) -> np.ndarray:
+        """Ground reaction (F_t, F_n) [N] of the body at rest under gravity and the loads.
+
+        The ``xdd = ydd = 0`` case of ``F_t``, ``F_n`` above; ``mass`` [kg] is the body's total.
+        """
+        return -mass * self.gravity - self.load_force.sum(axis=0)
+
     def evaluate(self, q, qd, qdd, derivatives: bool = False) -> ZMPData:
         """ZMP and ground reaction at samples (q, qd, qdd), each shape (n, 13)."""
         data = self.kin.evaluate(q, qd, qdd, derivatives=derivatives, points=self.points)

@@ -191,9 +191,8 @@ def formulation_case(term_name: str, form: str = "per-sample"):
     return build
 
 
-FORMULATION_TERMS = ("stability", "smoothness", "posture", "zmp_support", "normal_force", "friction",
-                     "stance_height",
-                     "no_slip", "clearance", "boundary", "total_time", "cost")
+FORMULATION_TERMS = ("stability", "smoothness", "com_acceleration", "posture", "zmp_support", "normal_force",
+                     "friction", "stance_height", "no_slip", "clearance", "boundary", "total_time", "cost")
 REGISTRY.update({f"formulation.{n}": formulation_case(n) for n in FORMULATION_TERMS})
 REGISTRY.update({f"formulation.{n}_integral": formulation_case(f"{n}_integral", "integral")
                  for n in ("zmp_support", "normal_force", "friction", "stance_height", "no_slip", "clearance")})

@@ -1,0 +1,90 @@
+"""Formulation details that the derivative tests do not see: bounds, structures, physical meaning."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.formulation import MARGIN_RAMP, ComAccelerationCost, ZMPSupport
+from tests.test_derivatives import _small_problem
+
+
+def test_zmp_margin_ramps_to_zero_where_supports_meet():
+    """The margin holds mid-stage, is 0 on the trailing side at a stage's start and on the leading side at its end."""
+    problem, _ = _small_problem()
+    term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
+    lower, upper = term.bounds()
+    n = len(problem.samples)
+    above, below = lower[:n], lower[n:]                 # x - xi_m >= above, xi_M - x >= below
+    s = problem.samples.p / problem.samples.per_stage
+    m = problem.options.zmp_margin
+    assert m > 0 and np.all(np.isinf(upper))
+    assert np.all(above[s == 0] == 0) and np.all(below[s == 1] == 0)
+    assert np.allclose(above[s >= MARGIN_RAMP], m) and np.allclose(below[s <= 1 - MARGIN_RAMP], m)
+    assert np.all(np.diff(above[problem.samples.stage == 0]) >= 0)
+
+
+def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
+    """A motionless body under gravity and loads has no CoM acceleration; the static reaction balances both."""
+    problem, x0 = _small_problem()
+    zm = problem.zmp_model
+    q = problem.evaluate(x0).q[:3]
+    rest = zm.evaluate(q, np.zeros_like(q), np.zeros_like(q))
+    static = zm.static_reaction(problem.body.mass)
+    assert np.allclose(rest.tangential, static[0]) and np.allclose(rest.normal, static[1])
+    assert abs(static[0] - (-problem.body.mass * zm.gravity[0] + 80.0)) < 1e-9   # the load pulls -80 N along x
+
+    term = next(t for _, t in problem.costs if isinstance(t, ComAccelerationCost))
+    ev = problem.evaluate(x0)
+    weight = problem.body.mass * np.linalg.norm(zm.gravity)
+    r_t = (ev.zmp.tangential - static[0]) / weight
+    r_n = (ev.zmp.normal - static[1]) / weight
+    expected = float((problem.samples.weight * ev.dt) @ (r_t ** 2 + r_n ** 2))
+    assert np.isclose(term.evaluate(ev).value[0], expected)
+
+
+def _outside_structure(problem, x) -> dict:
+    """Per constraint term, how many non-zero Jacobian entries fall outside ``_structure``."""
+    from pipeline.solve import _structure
+
+    rows, cols, blocks = _structure(problem)
+    declared = np.zeros((rows.max() + 1, problem.layout.n), bool)
+    declared[rows, cols] = True
+    out = {}
+    for term, offset, count in blocks:
+        jac = term.evaluate(problem.evaluate(x)).jac
+        out[term.name] = int(((jac != 0) & ~declared[offset:offset + count]).sum())
+    return out
+
+
+def test_constraint_jacobians_stay_inside_the_declared_sparsity():
+    """IPOPT is given only the entries of ``_structure``: a term writing outside it would be silently cut."""
+    problem, x0 = _small_problem()
+    x = x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape)
+    assert all(v == 0 for v in _outside_structure(problem, x).values()), _outside_structure(problem, x)
+
+
+def test_the_sparsity_check_sees_a_term_that_couples_distant_samples():
+    """Negative control: a row declared at the first sample that depends on the last one is caught."""
+    from pipeline.formulation import Term, TermValue
+
+    class EndMinusStart(Term):
+        name = "end_minus_start"
+
+        def rows(self):
+            return np.array([0])
+
+        def bounds(self):
+            return np.zeros(1), np.zeros(1)
+
+        def evaluate(self, ev):
+            e = np.eye(ev.q.shape[1])[:1]
+            jac = ev.chain(np.array([len(ev.q) - 1]), e) - ev.chain(np.array([0]), e)
+            return TermValue(ev.q[-1, :1] - ev.q[0, :1], jac, self.rows())
+
+    problem, x0 = _small_problem()
+    saved = list(problem.constraints)
+    try:
+        problem.constraints.append(EndMinusStart(problem))
+        assert _outside_structure(problem, x0)["end_minus_start"] > 0
+    finally:
+        problem.constraints[:] = saved
