@@ -99,9 +99,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             raise InputError("command line", "--threshold", f"expected NAME=VALUE with NAME one of "
                              f"{', '.join(DEFAULT_THRESHOLDS)}, got {item!r}")
         try:
-            thresholds[name] = (value.lower() == "true") if name == "fell" else float(value)
+            if isinstance(DEFAULT_THRESHOLDS[name], bool):
+                if value.lower() not in ("true", "false"):
+                    raise ValueError(value)
+                thresholds[name] = value.lower() == "true"
+            else:
+                thresholds[name] = float(value)
         except ValueError:
-            raise InputError("command line", f"--threshold {name}", f"expected a number, got {value!r}") from None
+            wanted = "true or false" if isinstance(DEFAULT_THRESHOLDS[name], bool) else "a number"
+            raise InputError("command line", f"--threshold {name}", f"expected {wanted}, got {value!r}") from None
     plan = load_plan(args.directory)
     validation = validate_plan(plan, thresholds)
     write_validation(validation, plan.directory / "validation.json")
@@ -109,7 +115,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     for c in validation.checks:
         value = str(c.value) if isinstance(c.value, bool) else f"{c.value:.4g}"
         limit = str(c.threshold) if isinstance(c.threshold, bool) else f"{c.threshold:.4g}"
-        print(f"{c.name:<32} {value:>12} {limit:>12}  {'pass' if c.passed else 'FAIL'}")
+        verdict = "info" if c.threshold == float("inf") else ("pass" if c.passed else "FAIL")
+        print(f"{c.name:<32} {value:>12} {limit:>12}  {verdict}")
+    stopped = validation.extra.get("replay_diverged_at_s")
+    if stopped is not None:
+        print(f"replay stopped at t = {stopped:.3f} s: the simulated body could not follow the plan")
     print(f"replay {validation.extra['replay_wall_time_s']:.2f} s; wrote {plan.directory / 'validation.json'}")
     if not validation.passed:
         print(f"gaitzmp: validation failed: {', '.join(validation.failed())}", file=sys.stderr)

@@ -95,9 +95,9 @@ def test_validate_command_writes_validation_json(walk_dir, tmp_path):
 # --- negative controls: a physically wrong trajectory must fail the replay checks --------------
 
 @pytest.fixture(scope="module")
-def pickup_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("pickup")
-    write_results(optimized("pickup-250"), out)
+def push_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("push")
+    write_results(optimized("push-250"), out)
     return out
 
 
@@ -112,18 +112,18 @@ def _rewrite_solution(run, **changes):
     np.savez(run / "solution.npz", **sol)
 
 
-def test_the_positive_control_passes(pickup_dir):
-    """pickup-250 is the scenario whose replay passes every check: the controls below start from it."""
+def test_the_positive_control_passes(push_dir):
+    """The push-250 solution passes every check; the controls below start from it."""
     from validate.compare import validate_plan
 
-    validation = validate_plan(load_plan(pickup_dir))
+    validation = validate_plan(load_plan(push_dir))
     assert validation.passed, validation.failed()
 
 
-def test_played_30_percent_faster_fails(pickup_dir, tmp_path, capsys):
+def test_played_30_percent_faster_fails(push_dir, tmp_path, capsys):
     from pipeline.cli import main
 
-    run = _copy(pickup_dir, tmp_path / "fast")
+    run = _copy(push_dir, tmp_path / "fast")
     sol = np.load(run / "solution.npz")
     _rewrite_solution(run, knots=sol["knots"] * 0.7, stage_durations=sol["stage_durations"] * 0.7)
     assert main(["validate", str(run)]) == 3
@@ -131,11 +131,11 @@ def test_played_30_percent_faster_fails(pickup_dir, tmp_path, capsys):
     assert "validation failed:" in err and "cop_zmp_rms" in err
 
 
-def test_trunk_leaned_back_fails(pickup_dir, tmp_path, capsys):
+def test_trunk_leaned_back_fails(push_dir, tmp_path, capsys):
     from pipeline.body import COORDINATES
     from pipeline.cli import main
 
-    run = _copy(pickup_dir, tmp_path / "back")
+    run = _copy(push_dir, tmp_path / "back")
     ctrl = np.load(run / "solution.npz")["control_points"].copy()
     ctrl[:, COORDINATES.index("trunk")] += 0.3
     _rewrite_solution(run, control_points=ctrl)
@@ -143,29 +143,57 @@ def test_trunk_leaned_back_fails(pickup_dir, tmp_path, capsys):
     assert "validation failed:" in capsys.readouterr().err
 
 
-def test_a_loaded_motion_validated_without_its_load_fails(pickup_dir, tmp_path, capsys):
-    """The motion planned for 250 N in the hands, in a consistent directory that claims no load."""
+def test_a_pushing_motion_validated_without_its_load_fails(push_dir, tmp_path, capsys):
+    """The motion planned against 250 N at the shoulder, in a consistent directory that claims no load."""
     from dataclasses import replace
 
     from pipeline.cli import main
 
-    run = _copy(pickup_dir, tmp_path / "unloaded")
+    run = _copy(push_dir, tmp_path / "unloaded")
     result = json.loads((run / "result.json").read_text())
     result["scenario"]["loads"] = []
     (run / "result.json").write_text(json.dumps(result))
-    plan_scenario = load_plan(pickup_dir).scenario
+    plan_scenario = load_plan(push_dir).scenario
     unloaded = replace(plan_scenario, loads=())
     write_mjcf(unloaded.body(), unloaded, run / "model.xml")
     assert main(["validate", str(run)]) == 3
     assert "validation failed:" in capsys.readouterr().err
 
 
-def test_run_optimizes_then_validates_pickup(tmp_path):
+@pytest.mark.parametrize("name", ["walk", "push-250"])
+def test_run_optimizes_then_validates_end_to_end(name, tmp_path):
+    """The issue's CI requirement: optimize + validate from the scenario name, every check passing."""
     from pipeline.cli import main
 
-    assert main(["run", "pickup-250", "-o", str(tmp_path), "--quiet"]) == 0
-    assert json.loads((tmp_path / "validation.json").read_text())["passed"] is True
+    assert main(["run", name, "-o", str(tmp_path), "--quiet"]) == 0
+    doc = json.loads((tmp_path / "validation.json").read_text())
+    assert doc["passed"] is True, doc["failed"]
     assert json.loads((tmp_path / "result.json").read_text())["converged"] is True
+
+
+@pytest.mark.parametrize("name", ["push-500", "climb-0.5", "pickup-250"])
+def test_every_builtin_scenario_passes_validation(name, tmp_path):
+    from validate.compare import validate_plan
+
+    write_results(optimized(name), tmp_path)
+    validation = validate_plan(load_plan(tmp_path))
+    assert validation.passed, validation.failed()
+    assert validation.replay.diverged_at_s is None
+
+
+def test_a_replay_that_cannot_follow_its_plan_stops_and_fails(push_dir, tmp_path):
+    """A plan the body cannot follow (here a 0.3 rad backward trunk lean) stops early and says so."""
+    from pipeline.body import COORDINATES
+    from validate.compare import validate_plan
+
+    run = _copy(push_dir, tmp_path / "back")
+    ctrl = np.load(run / "solution.npz")["control_points"].copy()
+    ctrl[:, COORDINATES.index("trunk")] += 0.3
+    _rewrite_solution(run, control_points=ctrl)
+    validation = validate_plan(load_plan(run))
+    assert validation.replay.diverged_at_s is not None
+    assert "replay_completed" in validation.failed() and "cop_zmp_rms_m" in validation.failed()
+    assert len(validation.replay.t) < len(np.arange(0, load_plan(run).total_time, 2.5e-4))
 
 
 def test_thresholds_come_from_the_scenario_then_the_command_line(walk_dir, tmp_path):
@@ -181,14 +209,3 @@ def test_thresholds_come_from_the_scenario_then_the_command_line(walk_dir, tmp_p
     main(["validate", str(run), "--threshold", "root_drift_m=10"])
     doc = json.loads((run / "validation.json").read_text())
     assert doc["checks"]["root_drift_m"]["threshold"] == 10.0 and doc["checks"]["root_drift_m"]["passed"]
-
-
-def test_push_250_replay_checks_run_end_to_end(tmp_path):
-    """CI runs the physics checks of push-250 too; its replay does not pass yet (see the README)."""
-    from pipeline.cli import main
-
-    write_results(optimized("push-250"), tmp_path)
-    code = main(["validate", str(tmp_path)])
-    doc = json.loads((tmp_path / "validation.json").read_text())
-    assert code == (0 if doc["passed"] else 3)
-    assert doc["checks"]["zmp_inverse_max_err_m"]["passed"] and not doc["checks"]["fell"]["value"]

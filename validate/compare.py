@@ -23,6 +23,9 @@ DENSE_STEP_S = 0.001
 #: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
 #: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
 FORCE_FILTER_HZ = 20.0
+#: The replay starts with unloaded soft contacts, which take a few milliseconds to reach the planned
+#: load; the CoP, force and friction measures skip this settling window [s].
+SETTLE_S = 0.02
 
 
 @dataclass
@@ -70,6 +73,8 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
     """Zero-phase low-pass filtered ground reaction (n, 2) [N] and CoP (n,) [m] of a replay."""
     from scipy.signal import butter, filtfilt
 
+    if len(rec.t) < 64:                          # too short to filter: a replay stopped at once
+        return rec.grf.copy(), rec.cop.copy()
     dt = float(rec.t[1] - rec.t[0])
     b, a = butter(4, cutoff_hz, fs=1.0 / dt)
     grf = filtfilt(b, a, rec.grf[1:], axis=0)
@@ -83,7 +88,9 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
     """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay."""
     weight = plan.body.mass * 9.81
-    use = np.arange(len(rec.t)) > 0                       # the first record precedes any step
+    use = rec.t > SETTLE_S
+    if not np.any(use):                                   # a replay stopped within the settling window
+        use = np.arange(len(rec.t)) > 0
     grf, cop = filtered_force(rec)
     loaded = use & (grf[:, 1] > 0.05 * weight) & np.isfinite(cop)
     err = cop - rec.zmp_ref
@@ -115,9 +122,11 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "slip_max_m": slip,
             "required_friction": float(np.max(np.abs(grf[loaded, 0]) / grf[loaded, 1])) if np.any(loaded)
             else float("nan"),
-            "contact_friction_max": float(np.max(rec.friction[use])),
+            "contact_friction_max": float(np.max(rec.friction[use], initial=0.0)),
             "fell": bool(np.any(rec.fell)),
-            "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2)))}
+            "replay_completed": rec.diverged_at_s is None,
+            "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2))) if np.any(raw_loaded)
+            else float("nan")}
 
 
 def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
@@ -134,10 +143,14 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
         limit = limits[name]
         if isinstance(limit, bool):
             passed = bool(value) == limit
+        elif limit == np.inf:
+            passed = True                                   # reported only
         else:
             passed = bool(np.isfinite(value)) and value <= limit * (1 + 1e-9)
         checks.append(Check(name, value, limit, passed))
-    return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s})
+    return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s,
+                                    "replay_diverged_at_s": rec.diverged_at_s,
+                                    "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ})
 
 
 def write_validation(validation: Validation, path) -> dict:

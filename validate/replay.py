@@ -1,12 +1,20 @@
 """Forward replay of a planned motion in MuJoCo with ground contact (SPEC section 8, check 2).
 
-The root is unactuated; the ten joints are driven by feed-forward torques
-from inverse dynamics plus the model's position servos (PD feedback); the
-applied loads act at their sites every step; slopes come from the model's
-rotated gravity.  The feed-forward torques need the ground force on the
-stance foot points: the total ground force (from the root rows of the
-inverse dynamics) is split between the stage's trailing and leading contact
-points in proportion to where the planned ZMP lies between them.
+The root is unactuated; the ten joints are driven by torques from MuJoCo's
+inverse dynamics (``mj_inverse``, contacts off) evaluated at the *simulated*
+state for the planned acceleration plus PD feedback on every coordinate,
+
+    qdd_cmd = qdd_plan + kp (q_plan - q) + kd (qd_plan - qd),   kp = w^2, kd = 2 w,
+
+(computed torque; the feedback on the three root coordinates acts through
+the joints and the ground, as a person's balance does).  The ground's part of
+the inverse-dynamics wrench (its three root rows) is assumed on the stage's
+trailing and leading contact points, split where the commanded ZMP lies
+between them, and removed from the joint torques.  The applied loads act at
+their sites every step; slopes come from the model's rotated gravity.  The
+model's position servos are neutralized (their target follows the joint) so
+that all joint feedback is the one above; the implicit integration of their
+damping is compensated.
 """
 
 from __future__ import annotations
@@ -36,6 +44,10 @@ class ReplayRecord:
     ``fell`` (n,) a non-foot geom touches the floor; ``friction`` (n,) the
     largest |F_t / F_n| of a contact carrying more than 1 % of body weight;
     ``points`` (n, 4, 2) heel/toe sites (LH, LT, RH, RT) [m].
+    ``diverged_at_s``: when the replay was stopped because the motion could
+    not be followed (a coordinate off its plan by more than
+    ``DIVERGENCE_LIMIT``, or MuJoCo's accelerations blowing up); the records
+    then end there.  None when the whole motion was replayed.
     """
 
     t: np.ndarray
@@ -51,44 +63,19 @@ class ReplayRecord:
     friction: np.ndarray
     points: np.ndarray
     wall_time_s: float = 0.0
+    diverged_at_s: float | None = None
 
 
 FOOT_KEYS = ("LH", "LT", "RH", "RT")
 
 
-def feed_forward(plan: Plan, model: mujoco.MjModel, t: np.ndarray, q, qd, qdd, zmp):
-    """Joint torques (n, nv) that realize the plan with the ground force on the stage's contact points."""
-    body, loads = plan.body, plan.scenario.loads
-    data = mujoco.MjData(model)
-    idx = qpos_index(model, body)
-    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
-    saved = model.opt.disableflags
-    model.opt.disableflags = saved | mujoco.mjtDisableBit.mjDSBL_CONTACT
-    sites = {k: model.site(body.foot_points[k]).id for k in FOOT_KEYS}
-    jacp = np.zeros((3, model.nv))
-    stage_of = plan.stage_at(t)
-    sts = plan.stages
-    tau = np.zeros((len(t), model.nv))
-    try:
-        for k in range(len(t)):
-            needed = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
-            force = np.array([needed[root[0]], 0.0, needed[root[1]]])
-            st = sts[stage_of[k]]
-            a, b = sites[st.trailing], sites[st.leading]
-            xa, xb = data.site_xpos[a][0], data.site_xpos[b][0]
-            lam = float(np.clip((zmp[k] - xa) / (xb - xa), 0.0, 1.0)) if abs(xb - xa) > 1e-9 else 0.5
-            ground = np.zeros(model.nv)
-            for site, share in ((a, 1.0 - lam), (b, lam)):
-                mujoco.mj_jacSite(model, data, jacp, None, site)
-                ground += jacp.T @ (share * force)
-            tau[k] = needed - ground
-    finally:
-        model.opt.disableflags = saved
-    tau[:, root] = 0.0
-    return tau
+#: Natural frequency of the tracking feedback [rad/s] (critically damped).
+FEEDBACK_OMEGA = 20.0
+#: A replay whose coordinates stray this far from the plan [rad or m] has failed; it is stopped there.
+DIVERGENCE_LIMIT = 1.0
 
 
-def replay(plan: Plan) -> ReplayRecord:
+def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     """Simulate the plan, in its own model, from its initial state."""
     import time
 
@@ -103,18 +90,24 @@ def replay(plan: Plan) -> ReplayRecord:
     kin = Kinematics(body)
     zmp_model = ZMPModel(kin, gravity_vector(plan.scenario.slope), plan.scenario.loads)
     planned = zmp_model.evaluate(q, qd, qdd)
-    tau = feed_forward(plan, model, t, q, qd, qdd, planned.x)
     data = mujoco.MjData(model)
+    inverse = mujoco.MjData(model)                     # the controller's own inverse dynamics
     idx = qpos_index(model, body)
     names = [model.actuator(i).name for i in range(model.nu)]      # actuator i drives joint names[i]
     act_coord = np.array([body.coordinate_index(name) for name in names])   # pipeline order
     act_dof = idx[act_coord]                                                # MuJoCo dof order
     kv = -model.actuator_biasprm[:, 2]
+    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
+    ix, iy = (body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
+    kp, kd = omega ** 2, 2.0 * omega
     data.qpos[idx], data.qvel[idx] = q[0], qd[0]
     mujoco.mj_forward(model, data)
     floor = model.geom("floor").id
     foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in FOOT_KEYS}
-    sites = [model.site(body.foot_points[k]).id for k in FOOT_KEYS]
+    site_of = {k: model.site(body.foot_points[k]).id for k in FOOT_KEYS}
+    sites = [site_of[k] for k in FOOT_KEYS]
+    stage_of = plan.stage_at(t)
+    sts = plan.stages
     weight = body.mass * np.linalg.norm(model.opt.gravity)
     rec_q = np.zeros((n + 1, body.n_coordinates))
     cop = np.full(n + 1, np.nan)
@@ -124,39 +117,89 @@ def replay(plan: Plan) -> ReplayRecord:
     friction = np.zeros(n + 1)
     points = np.zeros((n + 1, 4, 2))
     f6 = np.zeros(6)
-    for k in range(n + 1):
-        rec_q[k] = data.qpos[idx]
-        points[k] = data.site_xpos[sites][:, [0, 2]]
-        fz_sum, fx_sum, moment = 0.0, 0.0, 0.0
-        for c in range(data.ncon):
-            con = data.contact[c]
-            if floor not in (con.geom1, con.geom2):
-                continue
-            other = con.geom2 if con.geom1 == floor else con.geom1
-            if other not in foot_geoms:
-                fell[k] = True
-            mujoco.mj_contactForce(model, data, c, f6)
-            world = con.frame.reshape(3, 3).T @ f6[:3]
-            if con.geom1 != floor:
-                world = -world                      # force on the foot
-            fx_sum += world[0]
-            fz_sum += world[2]
-            moment += world[2] * con.pos[0]
-            if world[2] > 0.01 * weight:
-                friction[k] = max(friction[k], abs(world[0]) / world[2])
-        grf[k] = (fx_sum, fz_sum)
-        cop_moment[k] = moment
-        if fz_sum > 1e-6 * weight:
-            cop[k] = moment / fz_sum
-        if k == n:
-            break
-        data.ctrl[:] = q[k + 1, act_coord]
-        apply_loads(model, data, loads)
-        data.qfrc_applied[:] += tau[k + 1]
-        data.qfrc_applied[act_dof] += kv * qd[k + 1, act_coord]
-        mujoco.mj_step(model, data)
+    jacp = np.zeros((3, model.nv))
+    flags = model.opt.disableflags
+    diverged = None
+    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    mujoco.set_mju_user_warning(_swallow)     # MuJoCo's blow-up warning: counted in data.warning
+    try:
+        for k in range(n + 1):
+            qs, vs = data.qpos[idx].copy(), data.qvel[idx].copy()
+            if data.warning[bad_qacc].number > 0 or not np.all(np.abs(qs - q[k]) <= DIVERGENCE_LIMIT):
+                diverged = k
+                break
+            rec_q[k] = qs
+            points[k] = data.site_xpos[sites][:, [0, 2]]
+            fz_sum, fx_sum, moment = 0.0, 0.0, 0.0
+            for c in range(data.ncon):
+                con = data.contact[c]
+                if floor not in (con.geom1, con.geom2):
+                    continue
+                other = con.geom2 if con.geom1 == floor else con.geom1
+                if other not in foot_geoms:
+                    fell[k] = True
+                mujoco.mj_contactForce(model, data, c, f6)
+                world = con.frame.reshape(3, 3).T @ f6[:3]
+                if con.geom1 != floor:
+                    world = -world                      # force on the foot
+                fx_sum += world[0]
+                fz_sum += world[2]
+                moment += world[2] * con.pos[0]
+                if world[2] > 0.01 * weight:
+                    friction[k] = max(friction[k], abs(world[0]) / world[2])
+            grf[k] = (fx_sum, fz_sum)
+            cop_moment[k] = moment
+            if fz_sum > 1e-6 * weight:
+                cop[k] = moment / fz_sum
+            if k == n:
+                break
+            command = qdd[k] + kp * (q[k] - qs) + kd * (qd[k] - vs)
+            model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_CONTACT
+            try:
+                needed = generalized_force_needed(model, inverse, idx, qs, vs, command, loads)
+            finally:
+                model.opt.disableflags = flags
+            tau = needed - _ground_share(model, inverse, needed, root, qs[ix], qs[iy],
+                                         site_of[sts[stage_of[k]].trailing], site_of[sts[stage_of[k]].leading], jacp)
+            tau[root] = 0.0
+            apply_loads(model, data, loads)                 # sets qfrc_applied to the loads
+            data.ctrl[:] = qs[act_coord]                    # servos neutral: their force is -kv qd ...
+            data.qfrc_applied[act_dof] += kv * (vs[act_coord] + dt * command[act_coord])   # ... cancelled
+            data.qfrc_applied[:] += tau
+            mujoco.mj_step(model, data)
+    finally:
+        mujoco.set_mju_user_warning(None)
     grf_ref = np.column_stack([planned.tangential, planned.normal])
-    return ReplayRecord(t=t, q=rec_q, q_ref=q, cop=cop, grf=grf, cop_moment=cop_moment, zmp_ref=planned.x,
-                        grf_ref=grf_ref,
-                        stage=plan.stage_at(t), fell=fell, friction=friction, points=points,
-                        wall_time_s=time.perf_counter() - start)
+    m = n + 1 if diverged is None else diverged
+    return ReplayRecord(t=t[:m], q=rec_q[:m], q_ref=q[:m], cop=cop[:m], grf=grf[:m], cop_moment=cop_moment[:m],
+                        zmp_ref=planned.x[:m], grf_ref=grf_ref[:m], stage=plan.stage_at(t)[:m], fell=fell[:m],
+                        friction=friction[:m], points=points[:m], wall_time_s=time.perf_counter() - start,
+                        diverged_at_s=None if diverged is None else float(t[diverged]))
+
+
+def _swallow(message: str) -> None:
+    """MuJoCo warning handler that drops the message (the count stays in ``data.warning``).
+
+    MuJoCo resets the state when accelerations blow up; ``replay`` stops there.
+    """
+
+
+def _ground_share(model, data, needed, root, px, pz, trailing, leading, jacp) -> np.ndarray:
+    """Generalized force (nv,) of the ground wrench in ``needed``'s root rows, put on two contact sites.
+
+    The wrench ``(F_x, F_z, M)`` (M about the trunk hinge at the pelvis point
+    ``(px, pz)``) has its zero-moment point at ``px + (M - pz F_x) / F_z``; the
+    force is split between the trailing and leading sites in proportion to
+    where that point lies between them (clipped to the segment).  ``data``
+    holds the kinematics of the state ``needed`` was computed at.
+    """
+    fx, fz, m = needed[root[0]], needed[root[1]], needed[root[2]]
+    xa, xb = data.site_xpos[trailing][0], data.site_xpos[leading][0]
+    x = px + (m - pz * fx) / fz if fz > 1e-9 else 0.5 * (xa + xb)
+    lam = float(np.clip((x - xa) / (xb - xa), 0.0, 1.0)) if abs(xb - xa) > 1e-9 else 0.5
+    force = np.array([fx, 0.0, fz])
+    ground = np.zeros(model.nv)
+    for site, share in ((trailing, 1.0 - lam), (leading, lam)):
+        mujoco.mj_jacSite(model, data, jacp, None, site)
+        ground += jacp.T @ (share * force)
+    return ground
