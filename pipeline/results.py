@@ -92,18 +92,29 @@ def scenario_dict(scenario) -> dict:
 
 def trajectory_table(problem, ev) -> tuple[list[str], np.ndarray, list[str]]:
     """Column names, numeric rows (one per sample) and stage names of trajectory.csv."""
+    from pipeline.torques import plan_torques
+
     body, kin = problem.body, problem.kin
     zmp = ev.zmp
+    tau = plan_torques(problem, ev).actuated(body)
     lo_x, _, hi_x, _ = problem.support_bounds(ev)
     names = list(body.point_names)
     pos = kin.evaluate(ev.q, points=np.array([kin.index[n] for n in names])).pos
     cols = ["t", "stage"] + list(body.coordinates) + [f"d_{c}" for c in body.coordinates] \
         + [f"dd_{c}" for c in body.coordinates] + ["zmp_x", "bs_min", "bs_max", "normal_force"] \
-        + [f"{p}_{a}" for p in names for a in ("x", "y")]
+        + [f"{p}_{a}" for p in names for a in ("x", "y")] + [f"tau_{j}" for j in body.actuated]
     data = np.column_stack([ev.t, problem.samples.stage, ev.q, ev.qd, ev.qdd, zmp.x, lo_x, hi_x, zmp.normal,
-                            pos.reshape(len(ev.t), -1)])
+                            pos.reshape(len(ev.t), -1), tau])
     stage_names = [problem.stages[j].kind for j in problem.samples.stage]
     return cols, data, stage_names
+
+
+def peak_torques(problem, ev) -> dict[str, float]:
+    """Largest |joint torque| [N m] over the samples, per actuated joint (inverse dynamics, ``pipeline.torques``)."""
+    from pipeline.torques import plan_torques
+
+    tau = plan_torques(problem, ev).actuated(problem.body)
+    return {j: float(np.abs(tau[:, i]).max()) for i, j in enumerate(problem.body.actuated)}
 
 
 def write_results(prediction, out_dir) -> dict:
@@ -139,6 +150,7 @@ def write_results(prediction, out_dir) -> dict:
         "initial_stage_durations_s": durations0.tolist(),
         "total_time_s": float(durations.sum()),
         "step_lengths_m": step_lengths(problem, ev),
+        "peak_torque_Nm": peak_torques(problem, ev),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
         "formulation": asdict(problem.options),
         "scenario": scenario_dict(prediction.scenario),
@@ -146,7 +158,7 @@ def write_results(prediction, out_dir) -> dict:
                             for c in prediction.gradient_checks],
         "units": {"cost": "m^2 s (weighted sum)", "zmp_support": "m", "normal_force": "N", "friction": "N",
                   "stance_height": "m", "no_slip": "m/s", "clearance": "m", "boundary": "m",
-                  "total_time": "s", "bounds": "rad or m"},
+                  "total_time": "s", "bounds": "rad or m", "peak_torque_Nm": "N m"},
         "versions": versions(),
     }
     cols, data, stage_names = trajectory_table(problem, ev)

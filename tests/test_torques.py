@@ -1,0 +1,78 @@
+"""Joint torques: the pipeline's virtual-work inverse dynamics against MuJoCo's recursive Newton-Euler."""
+
+from __future__ import annotations
+
+import csv
+
+import mujoco
+import numpy as np
+import pytest
+
+from pipeline.results import write_results
+from pipeline.torques import joint_torques, leading_share
+from tests.optimized import optimized
+from validate.inverse import generalized_force_needed
+from validate.mjcf import qpos_index
+from validate.plan import load_plan
+from validate.replay import _ground_share
+
+
+def _mujoco_torques(plan, t):
+    """mj_inverse at the plan's states minus the ground wrench on the stage's two points (the replay's split)."""
+    q, qd, qdd = plan.state(t)
+    model = plan.model
+    data = mujoco.MjData(model)
+    body = plan.body
+    idx = qpos_index(model, body)
+    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
+    saved = model.opt.disableflags
+    model.opt.disableflags = saved | mujoco.mjtDisableBit.mjDSBL_CONTACT
+    jacp = np.zeros((3, model.nv))
+    out = np.zeros((len(t), body.n_coordinates))
+    stage = plan.stage_at(t)
+    try:
+        for k in range(len(t)):
+            st = plan.stages[stage[k]]
+            need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], plan.scenario.loads)
+            a, b = (model.site(body.foot_points[p]).id for p in (st.trailing, st.leading))
+            out[k] = (need - _ground_share(model, data, need, root, q[k, 0], q[k, 1], a, b, jacp))[idx]
+    finally:
+        model.opt.disableflags = saved
+    return out
+
+
+@pytest.mark.parametrize("name", ["walk", "push-250", "climb-0.5", "pickup-250"])
+def test_torques_agree_with_mujoco_inverse_dynamics(name, tmp_path):
+    write_results(optimized(name), tmp_path)
+    plan = load_plan(tmp_path)
+    t = np.linspace(0.0, plan.total_time, 157)
+    q, qd, qdd = plan.state(t)
+    pr = optimized(name).problem
+    feet = plan.body.foot_points
+    stage = plan.stage_at(t)
+    ours = joint_torques(pr.kin, pr.zmp_model, q, qd, qdd, [feet[plan.stages[j].trailing] for j in stage],
+                         [feet[plan.stages[j].leading] for j in stage]).actuated(plan.body)
+    act = [plan.body.coordinate_index(c) for c in plan.body.actuated]
+    theirs = _mujoco_torques(plan, t)[:, act]
+    assert np.abs(theirs).max() > 50.0                       # real loads, not a trivial agreement
+    assert np.abs(ours - theirs).max() < 1e-5 * np.abs(theirs).max()
+    assert np.abs(ours + theirs).max() > 10.0                # a sign error would not pass
+
+
+def test_trajectory_csv_and_result_json_carry_the_torques(tmp_path):
+    import json
+
+    summary = write_results(optimized("walk"), tmp_path)
+    body = optimized("walk").problem.body
+    with open(tmp_path / "trajectory.csv") as f:
+        rows = list(csv.DictReader(f))
+    tau = np.array([[float(r[f"tau_{j}"]) for j in body.actuated] for r in rows])
+    peaks = json.loads((tmp_path / "result.json").read_text())["peak_torque_Nm"]
+    assert set(peaks) == set(body.actuated) and peaks == summary["peak_torque_Nm"]
+    assert np.allclose(np.abs(tau).max(axis=0), [peaks[j] for j in body.actuated])
+    assert 20.0 < peaks["r_knee"] < 400.0 and peaks["r_elbow"] < peaks["r_hip"]
+
+
+def test_the_ground_force_goes_where_the_zmp_is():
+    assert np.allclose(leading_share([0.0, 0.05, 0.2, -1.0], 0.0, 0.2), [0.0, 0.25, 1.0, 0.0])
+    assert leading_share(0.3, 0.1, 0.1) == 0.5
