@@ -89,7 +89,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from validate.compare import DEFAULT_THRESHOLDS, validate_plan, write_validation
+    from validate.compare import DEFAULT_THRESHOLDS, validate_plan, write_replay, write_validation
     from validate.plan import load_plan
 
     thresholds = {}
@@ -111,6 +111,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     plan = load_plan(args.directory)
     validation = validate_plan(plan, thresholds)
     write_validation(validation, plan.directory / "validation.json")
+    write_replay(validation, plan.directory / "replay.npz")
     print(f"{'check':<32} {'value':>12} {'threshold':>12}  result")
     for c in validation.checks:
         value = str(c.value) if isinstance(c.value, bool) else f"{c.value:.4g}"
@@ -136,7 +137,56 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     args.directory = args.output or f"runs/{load_scenario(args.scenario).name}"
     args.threshold = None
-    return _cmd_validate(args)
+    code = _cmd_validate(args)
+    try:
+        _cmd_report(args)
+    except InputError as exc:                 # plots are optional: say why there are none, keep the exit code
+        print(f"gaitzmp: no report: {exc}", file=sys.stderr)
+    return code
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from pipeline.report import write_report
+    from validate.plan import load_plan
+
+    written = write_report(load_plan(args.directory))
+    if not getattr(args, "quiet", False) or args.command == "report":
+        print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_OK
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from validate.plan import load_plan
+    from validate.render import render_video
+
+    info = render_video(load_plan(args.directory), args.output, source=args.source, fps=args.fps,
+                        width=args.width, height=args.height)
+    print(f"wrote {args.output}: {info['frames']} frames, {info['width']}x{info['height']} at {info['fps']:g} fps "
+          f"({info['source']})")
+    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from pipeline.export import export
+    from validate.plan import load_plan
+
+    path = export(load_plan(args.directory), args.format, args.rate, args.output)
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from validate.render import has_display
+
+    if not has_display():
+        print("gaitzmp: view: no display (DISPLAY and WAYLAND_DISPLAY are unset); use 'gaitzmp render' instead",
+              file=sys.stderr)
+        return EXIT_INPUT
+    from validate.plan import load_plan
+    from validate.render import view
+
+    view(load_plan(args.directory), args.speed)
+    return EXIT_OK
 
 
 def _print_summary(summary: dict, out: str) -> None:
@@ -191,13 +241,38 @@ def build_parser() -> argparse.ArgumentParser:
     _optimize_arguments(p)
     p.set_defaults(run=_cmd_optimize)
 
-    p = sub.add_parser("validate", help="replay an optimize output directory in MuJoCo and check it "
-                       "(experimental: see the README)")
+    p = sub.add_parser("validate", help="replay an optimize output directory in MuJoCo and check it")
     p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
     p.set_defaults(run=_cmd_validate)
 
-    p = sub.add_parser("run", help="optimize a scenario, then validate it in MuJoCo")
+    p = sub.add_parser("report", help="draw frames.png, zmp.png, joints.png and torques.png into a directory")
+    p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.set_defaults(run=_cmd_report)
+
+    p = sub.add_parser("render", help="render the planned or replayed motion to a video (.mp4 or .gif)")
+    p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.add_argument("-o", "--output", required=True, help="video file, .mp4 or .gif")
+    p.add_argument("--source", choices=["plan", "replay"], default="plan",
+                   help="the optimized spline, or the MuJoCo replay of 'gaitzmp validate' [plan]")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second [30]")
+    p.add_argument("--width", type=int, default=640, help="pixels [640]")
+    p.add_argument("--height", type=int, default=360, help="pixels [360]")
+    p.set_defaults(run=_cmd_render)
+
+    p = sub.add_parser("export", help="export the motion as an OpenSim .mot or a resampled CSV")
+    p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.add_argument("--format", choices=["mot", "csv"], required=True, help="file format")
+    p.add_argument("--rate", type=float, default=100.0, help="samples per second [100]")
+    p.add_argument("-o", "--output", help="file to write [DIR/motion.mot or DIR/motion_<rate>hz.csv]")
+    p.set_defaults(run=_cmd_export)
+
+    p = sub.add_parser("view", help="play the motion in MuJoCo's viewer (needs a screen)")
+    p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed [1]")
+    p.set_defaults(run=_cmd_view)
+
+    p = sub.add_parser("run", help="optimize a scenario, validate it in MuJoCo, draw the report")
     _optimize_arguments(p)
     p.set_defaults(run=_cmd_run)
     return parser
@@ -205,6 +280,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    import os
+
+    # Headless rendering: MuJoCo reads MUJOCO_GL when it is first imported, so set it before any command runs.
+    if "mujoco" not in sys.modules and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("MUJOCO_GL", "egl")
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)

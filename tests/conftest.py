@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import os
 
-from pipeline.body import load_body
-from pipeline.kinematics import Kinematics
-from pipeline.scenario import default_scenario
+# Offscreen rendering in the tests (MuJoCo reads this when it is first imported).
+if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from pipeline.body import load_body  # noqa: E402
+from pipeline.kinematics import Kinematics  # noqa: E402
+from pipeline.scenario import default_scenario  # noqa: E402
 
 
 @pytest.fixture(scope="session")

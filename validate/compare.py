@@ -150,7 +150,8 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
         checks.append(Check(name, value, limit, passed))
     return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s,
                                     "replay_diverged_at_s": rec.diverged_at_s,
-                                    "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ})
+                                    "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ,
+                                    "coordinates": list(plan.body.coordinates)})
 
 
 def write_validation(validation: Validation, path) -> dict:
@@ -165,3 +166,22 @@ def write_validation(validation: Validation, path) -> dict:
            **validation.extra}
     atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
     return doc
+
+
+def write_replay(validation: Validation, path) -> None:
+    """``replay.npz``: the replay's time series, for plots and rendering (written atomically).
+
+    ``t`` (n,) [s], ``q`` / ``q_ref`` (n, 13) simulated / planned coordinates,
+    ``cop`` (n,) filtered centre of pressure [m], ``zmp_ref`` (n,) planned ZMP
+    [m], ``grf`` (n, 2) filtered ground reaction [N], ``coordinates`` names.
+    """
+    import io
+
+    from pipeline.results import atomic_write_bytes
+
+    rec = validation.replay
+    grf, cop = filtered_force(rec)
+    buf = io.BytesIO()
+    np.savez(buf, t=rec.t, q=rec.q, q_ref=rec.q_ref, cop=cop, zmp_ref=rec.zmp_ref, grf=grf,
+             coordinates=np.array(validation.extra.get("coordinates", [])))
+    atomic_write_bytes(path, buf.getvalue())

@@ -1,0 +1,220 @@
+"""Figures of a planned motion (issue 5): chronophotograph, ZMP band, coordinates, torques.
+
+Matplotlib is an optional extra (``pip install 'gaitzmp[plot]'``); without it
+``require_matplotlib`` raises an InputError that says how to get it.  Every
+figure is drawn from the files of an output directory only (``solution.npz``,
+``result.json``, ``trajectory.csv``, and ``validation.json`` when present).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+
+#: Frames of the chronophotograph per second of motion.
+FRAMES_PER_S = 5.0
+
+
+def require_matplotlib():
+    """The pyplot module with the file-only Agg backend, or a one-line InputError."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise InputError("matplotlib", "", "not installed: plots need the optional extra, "
+                         "pip install 'gaitzmp[plot]'") from None
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _ground_frame(slope: float):
+    """Rotation from the ground frame (x along the ground) to the drawing's world frame (x horizontal)."""
+    c, s = np.cos(slope), np.sin(slope)
+    return np.array([[c, -s], [s, c]])
+
+
+def _stage_shading(ax, plan):
+    """Shade single-support stages and name every stage along the top of ``ax``."""
+    edges = plan.stage_times
+    for j, st in enumerate(plan.stages):
+        if st.support == "SS":
+            ax.axvspan(edges[j], edges[j + 1], color="0.92", zorder=0)
+        ax.text(0.5 * (edges[j] + edges[j + 1]), 1.0, st.kind, transform=ax.get_xaxis_transform(),
+                ha="center", va="bottom", fontsize=7)
+
+
+def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
+    """``frames.png``: the stick figure at regular intervals, ground line, loads as arrows, contacts marked.
+
+    Drawn in the world frame: on a slope the ground line is tilted by the
+    scenario's slope [rad] and gravity points down the page.
+    """
+    from pipeline.kinematics import Kinematics
+
+    plt = require_matplotlib()
+    body, sc = plan.body, plan.scenario
+    kin = Kinematics(body)
+    n = max(2, int(round(plan.total_time * frames_per_s)) + 1)
+    t = np.linspace(0.0, plan.total_time, n)
+    q, qd, qdd = plan.state(t)
+    pos = kin.evaluate(q, qd, qdd).pos[:, : len(kin.point_names)]          # (n, P, 2) ground frame
+    R = _ground_frame(sc.slope)
+    world = pos @ R.T
+    fig, ax = plt.subplots(figsize=(12, 4.2))
+    lines = [(seg.origin, name) for seg in body.segments for name in seg.points]
+    feet = [(f"{side}_heel", f"{side}_toe") for side in "lr"]
+    cmap = plt.get_cmap("viridis")
+    stage_of = plan.stage_at(t)
+    for k in range(n):
+        colour = cmap(k / max(n - 1, 1))
+        for a, b in lines + feet:
+            pa, pb = world[k, kin.index[a]], world[k, kin.index[b]]
+            ax.plot([pa[0], pb[0]], [pa[1], pb[1]], color=colour, lw=1.4)
+        for key in plan.stages[stage_of[k]].contact:
+            p = world[k, kin.index[body.foot_points[key]]]
+            ax.plot(p[0], p[1], "v", color=colour, ms=5)
+        for load in sc.loads:
+            p = world[k, kin.index[load.point]]
+            f = R @ np.asarray(load.force, float)
+            norm = np.linalg.norm(f)
+            if norm > 0:
+                d = 0.25 * f / norm
+                ax.annotate("", xy=p + d, xytext=p, arrowprops=dict(arrowstyle="->", color="crimson", lw=1.2))
+    xs = world[..., 0]
+    span = np.array([xs.min() - 0.3, xs.max() + 0.3])
+    ground = np.column_stack([span / np.cos(sc.slope), np.zeros(2)]) @ R.T
+    ax.plot(ground[:, 0], ground[:, 1], color="0.3", lw=1.0)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    loads = ", ".join(f"{ld.point} {tuple(round(v, 1) for v in ld.force)} N" for ld in sc.loads) or "no load"
+    ax.set_title(f"{sc.name}: {n} frames over {plan.total_time:.2f} s (dark = start); slope {sc.slope:.2f} rad; "
+                 f"{loads}", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def zmp_figure(plan, path: Path, validation: dict | None = None, replay=None) -> None:
+    """``zmp.png``: x_ZMP in its base-of-support band over time, stages shaded; the replay's CoP if given."""
+    from pipeline.kinematics import Kinematics
+    from pipeline.zmp import ZMPModel, gravity_vector
+
+    plt = require_matplotlib()
+    body, sc = plan.body, plan.scenario
+    kin = Kinematics(body)
+    t = np.linspace(0.0, plan.total_time, max(200, int(plan.total_time * 500)))
+    q, qd, qdd = plan.state(t)
+    data = kin.evaluate(q, qd, qdd)
+    zmp = ZMPModel(kin, gravity_vector(sc.slope), sc.loads).from_kinematics(
+        kin.evaluate(q, qd, qdd, points=ZMPModel(kin, gravity_vector(sc.slope), sc.loads).points)).x
+    stage_of = plan.stage_at(t)
+    lo = np.array([data.pos[k, kin.index[body.foot_points[plan.stages[j].trailing]], 0]
+                   for k, j in enumerate(stage_of)])
+    hi = np.array([data.pos[k, kin.index[body.foot_points[plan.stages[j].leading]], 0]
+                   for k, j in enumerate(stage_of)])
+    fig, ax = plt.subplots(figsize=(10, 4))
+    _stage_shading(ax, plan)
+    ax.fill_between(t, lo, hi, color="tab:green", alpha=0.25, label="base of support")
+    ax.plot(t, zmp, color="k", lw=1.2, label="predicted ZMP")
+    if replay is not None:
+        settle = float((validation or {}).get("settle_s", 0.0))     # the contacts' start-up, not measured
+        keep = replay[0] > settle
+        ax.plot(replay[0][keep], replay[1][keep], color="tab:red", lw=0.8, alpha=0.8,
+                label="simulated CoP (filtered)")
+    title = f"{sc.name}: ZMP along the ground"
+    if validation:
+        checks = validation.get("checks", {})
+        rms = checks.get("cop_zmp_rms_m", {}).get("value")
+        if rms is not None:
+            title += f"; replay CoP-ZMP RMS {100 * rms:.2f} cm, {'passed' if validation.get('passed') else 'FAILED'}"
+    ax.set_title(title, fontsize=9, pad=14)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [m] (ground frame)")
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def series_figure(plan, t, columns: dict[str, np.ndarray], ylabel: str, title: str, path: Path) -> None:
+    """A grid of time series (``joints.png``, ``torques.png``), stages shaded in each panel."""
+    plt = require_matplotlib()
+    names = list(columns)
+    ncol = 3
+    nrow = int(np.ceil(len(names) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(12, 2.2 * nrow), sharex=True, squeeze=False)
+    for ax, name in zip(axes.ravel()[: len(names)], names, strict=True):
+        _stage_shading(ax, plan)
+        ax.plot(t, columns[name], lw=1.0)
+        ax.set_title(name, fontsize=8, pad=10)
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[len(names):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]", fontsize=8)
+    fig.suptitle(f"{title} ({ylabel})", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def write_report(plan) -> list[Path]:
+    """Draw the four figures of a plan's directory; the replay's CoP when ``replay.npz`` exists."""
+    import json
+
+    from pipeline.kinematics import Kinematics
+    from pipeline.torques import joint_torques
+    from pipeline.zmp import ZMPModel, gravity_vector
+
+    require_matplotlib()
+    d = Path(plan.directory)
+    body, sc = plan.body, plan.scenario
+    validation = replay = None
+    if (d / "validation.json").is_file():
+        try:
+            validation = json.loads((d / "validation.json").read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise InputError(str(d / "validation.json"), "", "not valid JSON") from None
+    if (d / "replay.npz").is_file():
+        try:
+            with np.load(d / "replay.npz") as z:
+                replay = (np.asarray(z["t"], float), np.asarray(z["cop"], float))
+        except (OSError, ValueError, KeyError, EOFError) as exc:
+            raise InputError(str(d / "replay.npz"), "", f"unreadable or truncated ({exc})") from None
+    written = [d / "frames.png", d / "zmp.png", d / "joints.png", d / "torques.png"]
+    frames_figure(plan, written[0])
+    zmp_figure(plan, written[1], validation, replay)
+    t = np.linspace(0.0, plan.total_time, max(200, int(plan.total_time * 200)))
+    q, qd, qdd = plan.state(t)
+    series_figure(plan, t, {c: q[:, i] for i, c in enumerate(body.coordinates)}, "m or rad",
+                  f"{sc.name}: coordinates", written[2])
+    kin = Kinematics(body)
+    stage = plan.stage_at(t)
+    feet = body.foot_points
+    tau = joint_torques(kin, ZMPModel(kin, gravity_vector(sc.slope), sc.loads), q, qd, qdd,
+                        [feet[plan.stages[j].trailing] for j in stage],
+                        [feet[plan.stages[j].leading] for j in stage]).actuated(body)
+    series_figure(plan, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
+                  f"{sc.name}: joint torques (inverse dynamics)", written[3])
+    return written
+
+
+def _save(fig, path: Path) -> None:
+    """Write a figure atomically (temporary file in the same directory, then rename)."""
+    import os
+    import tempfile
+
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -1,0 +1,149 @@
+"""Offscreen video of a planned or replayed motion in its MJCF model (issue 5), and the passive viewer.
+
+Frames come from MuJoCo's ``Renderer`` (headless: ``MUJOCO_GL=egl``, or
+``osmesa`` when EGL is missing; the variable must be set before ``mujoco`` is
+first imported, which ``pipeline.cli`` does).  A side camera follows the
+pelvis; each applied load is drawn as a red arrow at its site (0.6 m per
+500 N).  The model is the directory's own ``model.xml``: the floor is level in
+the model frame and a slope shows as tilted gravity, not a tilted floor.
+Video files are written by imageio (``.mp4`` through its ffmpeg plugin, a
+static ffmpeg build from PyPI; ``.gif`` through Pillow): a well-kept library
+that needs no system ffmpeg.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+
+#: Arrow length per newton of load [m/N].
+ARROW_M_PER_N = 0.6 / 500.0
+SOURCES = ("plan", "replay")
+FORMATS = (".mp4", ".gif")
+
+
+def motion_frames(plan, source: str, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Frame times [s] and coordinates (pipeline order) of the plan's spline or of ``replay.npz``."""
+    if source == "plan":
+        t = np.arange(0.0, plan.total_time + 1e-12, 1.0 / fps)
+        return t, plan.state(t)[0]
+    path = Path(plan.directory) / "replay.npz"
+    if not path.is_file():
+        raise InputError(str(path), "", "missing: run 'gaitzmp validate' first, or use --source plan")
+    try:
+        with np.load(path) as z:
+            t_rec, q_rec = np.asarray(z["t"], float), np.asarray(z["q"], float)
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise InputError(str(path), "", f"unreadable or truncated ({exc})") from None
+    if q_rec.ndim != 2 or q_rec.shape[1] != plan.body.n_coordinates or len(t_rec) != len(q_rec) or len(t_rec) < 2:
+        raise InputError(str(path), "q", f"expected (n, {plan.body.n_coordinates}) coordinates with n times")
+    t = np.arange(t_rec[0], t_rec[-1] + 1e-12, 1.0 / fps)
+    q = np.column_stack([np.interp(t, t_rec, q_rec[:, i]) for i in range(q_rec.shape[1])])
+    return t, q
+
+
+def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: int = 640,
+                 height: int = 360) -> dict:
+    """Render the motion to ``output`` (.mp4 or .gif); returns frame count, size and pixel statistics."""
+    import mujoco
+
+    out = Path(output)
+    if out.suffix.lower() not in FORMATS:
+        raise InputError("command line", "-o", f"expected a file ending in {' or '.join(FORMATS)}, got {out.name!r}")
+    if source not in SOURCES:
+        raise InputError("command line", "--source", f"expected one of {', '.join(SOURCES)}, got {source!r}")
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise InputError("imageio", "", "not installed: videos need the optional extra, "
+                         "pip install 'gaitzmp[render]'") from None
+    from validate.mjcf import qpos_index
+
+    t, q = motion_frames(plan, source, fps)
+    model = plan.model
+    data = mujoco.MjData(model)
+    idx = qpos_index(model, plan.body)
+    ix, iy = (plan.body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    except Exception as exc:                        # no GL context: EGL/OSMesa libraries missing
+        raise InputError("MUJOCO_GL=" + os.environ.get("MUJOCO_GL", ""), "",
+                         f"offscreen rendering unavailable ({str(exc).splitlines()[0] if str(exc) else exc!r}); "
+                         "install libegl1 libegl-mesa0 libgl1-mesa-dri, or libosmesa6 with MUJOCO_GL=osmesa") from None
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.azimuth, camera.elevation, camera.distance = 90.0, -8.0, 3.6
+    tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
+    stats = []
+    try:
+        kwargs = {"fps": fps} if out.suffix.lower() == ".mp4" else {"duration": 1.0 / fps, "loop": 0}
+        if out.suffix.lower() == ".mp4":
+            kwargs.update(codec="libx264", quality=7, macro_block_size=8)
+        with imageio.get_writer(tmp, **kwargs) as writer:
+            for k in range(len(t)):
+                data.qpos[idx] = q[k]
+                mujoco.mj_forward(model, data)
+                camera.lookat[:] = (q[k, ix], 0.0, max(0.6, 0.55 * q[k, iy] + 0.3))
+                renderer.update_scene(data, camera)
+                _draw_loads(renderer.scene, model, data, plan.scenario.loads)
+                frame = renderer.render()
+                stats.append(float(frame.std()))
+                writer.append_data(frame)
+        os.replace(tmp, out)
+    finally:
+        renderer.close()
+        if tmp.exists():
+            tmp.unlink()
+    return {"frames": len(t), "width": width, "height": height, "fps": fps, "source": source,
+            "min_pixel_std": float(min(stats)) if stats else 0.0}
+
+
+def _draw_loads(scene, model, data, loads) -> None:
+    """Append one red arrow per applied load to a scene (force direction, length by magnitude)."""
+    import mujoco
+
+    from validate.mjcf import to_mj
+
+    for load in loads:
+        force = np.array(to_mj(load.force), float)
+        norm = np.linalg.norm(force)
+        if norm == 0 or scene.ngeom >= scene.maxgeom:
+            continue
+        start = data.site_xpos[model.site(load.point).id].copy()
+        end = start + force / norm * max(0.05, norm * ARROW_M_PER_N)
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                            np.array([0.85, 0.1, 0.1, 1.0], np.float32))
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.025, start, end)
+        scene.ngeom += 1
+
+
+def has_display() -> bool:
+    """Whether an on-screen window can be opened (an X11 or Wayland display is set)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def view(plan, speed: float = 1.0) -> None:  # pragma: no cover - needs a screen
+    """Play the planned motion in MuJoCo's passive viewer, looping, until the window is closed."""
+    import time
+
+    import mujoco
+    import mujoco.viewer
+
+    from validate.mjcf import qpos_index
+
+    model = plan.model
+    data = mujoco.MjData(model)
+    idx = qpos_index(model, plan.body)
+    start = time.perf_counter()
+    with mujoco.viewer.launch_passive(model, data) as viewer:
+        while viewer.is_running():
+            t = ((time.perf_counter() - start) * speed) % plan.total_time
+            data.qpos[idx] = plan.state(np.array([t]))[0][0]
+            mujoco.mj_forward(model, data)
+            viewer.sync()
+            time.sleep(1.0 / 60.0)
