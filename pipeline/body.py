@@ -88,6 +88,29 @@ class Body:
     def point_names(self) -> tuple[str, ...]:
         return tuple(self.point_owner)
 
+    def reach_from_root(self, point: str) -> float:
+        """Length [m] of the chain of segment vectors from the root point (``hip``) to ``point``.
+
+        No configuration puts the point farther from the hip than this.
+        """
+        if not self.point_owner.get(point):              # the root point itself
+            return 0.0
+        seg = self.segment(self.point_owner[point])
+        total = float(np.linalg.norm(self.local_point(point)))
+        while seg.parent is not None:
+            total += float(np.linalg.norm(self.local_point(seg.origin)))
+            seg = self.segment(seg.parent)
+        return total
+
+    def max_height(self, point: str) -> float:
+        """Upper bound [m] of a point's height above the ground with a foot point on it.
+
+        The hip is at most one leg (the longest hip-to-foot-point chain) above
+        the ground, and the point at most ``reach_from_root`` from the hip.
+        """
+        leg = max(self.reach_from_root(p) for p in self.foot_points.values())
+        return leg + self.reach_from_root(point)
+
     @property
     def n_coordinates(self) -> int:
         return len(self.coordinates)

@@ -80,6 +80,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     summary = write_results(prediction, out)
     if not quiet:
         _print_summary(summary, out)
+    if not summary["converged"] and summary["status"] != "interrupted":
+        _print_violation_report(summary, sys.stdout if not quiet else sys.stderr)
     if args.check_gradients and not all(c.passed for c in prediction.gradient_checks):
         print("gaitzmp: error: analytical derivatives disagree with finite differences", file=sys.stderr)
         return EXIT_FAILED
@@ -200,6 +202,20 @@ def _print_summary(summary: dict, out: str) -> None:
     print(f"wrote {out}/result.json, trajectory.csv, solution.npz, model.xml")
 
 
+def _print_violation_report(summary: dict, stream) -> None:
+    """What failed: the violated constraints by stage, for the initial guess and the final iterate."""
+    from pipeline.results import violation_table
+    from pipeline.solve import FEASIBILITY
+
+    names, units = summary["stage_names"], summary["units"]
+    print(f"not converged ({summary['status']}): {summary['message']}", file=stream)
+    for cause in summary.get("diagnosis", []):
+        print(f"likely cause: {cause}", file=stream)
+    for label, key in (("initial guess", "initial_violations_by_stage"), ("final iterate", "violations_by_stage")):
+        print(f"{label}: largest violation per stage (beyond tolerance)", file=stream)
+        print(violation_table(summary[key], names, FEASIBILITY, units), file=stream)
+
+
 def _check_range(option: str, value, bounds) -> None:
     if value is not None and not bounds[0] <= value <= bounds[1]:
         raise InputError("command line", option, f"expected a value in [{bounds[0]:g}, {bounds[1]:g}], got {value:g}")
@@ -291,6 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"gaitzmp: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except ArithmeticError as exc:            # NaN/Inf at the initial guess (NonFiniteError): nothing to solve
+        print(f"gaitzmp: error: {args.command}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:                 # outside a solve (which keeps its best point itself)
         print("gaitzmp: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -207,6 +207,10 @@ class TermValue:
     rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
 
+class NonFiniteError(ArithmeticError):
+    """A NaN or Inf in a term's value or derivative; the message says which term, stage and sample."""
+
+
 class Term:
     """Base class: ``evaluate(ev) -> TermValue``; constraints set ``lower``/``upper``."""
 
@@ -728,6 +732,7 @@ class Problem:
         total, grad = 0.0, np.zeros(self.layout.n)
         for weight, term in self.costs:
             tv = term.evaluate(ev)
+            self._check_finite(term.name, tv)
             total += weight * float(tv.value[0])
             grad += weight * tv.jac[0]
         ev.cost_cache = (total, grad)
@@ -755,8 +760,25 @@ class Problem:
         """Per constraint term: (term, TermValue, lower, upper); cached with the evaluation."""
         ev = self.evaluate(x)
         if ev.constraint_cache is None:
-            ev.constraint_cache = [(t, t.evaluate(ev), *self._bounds_of(t)) for t in self.constraints]
+            values = [(t, t.evaluate(ev), *self._bounds_of(t)) for t in self.constraints]
+            for term, tv, _, _ in values:
+                self._check_finite(term.name, tv)
+            ev.constraint_cache = values
         return ev.constraint_cache
+
+    def _check_finite(self, name: str, tv: TermValue) -> None:
+        """Raise NonFiniteError naming the term, stage and sample of the first NaN/Inf in a value or Jacobian."""
+        bad_rows = ~np.isfinite(tv.value) | ~np.all(np.isfinite(tv.jac), axis=1)
+        if not np.any(bad_rows):
+            return
+        row = int(np.argmax(bad_rows))
+        where = ""
+        if len(tv.rows):
+            sample = int(tv.rows[row])
+            stage = int(self.samples.stage[sample])
+            where = f" at stage {stage} ({self.stages[stage].kind}), sample {int(self.samples.p[sample])}"
+        what = "value" if not np.isfinite(tv.value[row]) else "derivative"
+        raise NonFiniteError(f"non-finite {what} in {name}{where}")
 
     def _bounds_of(self, term: Term):
         if term not in self._bounds_cache:

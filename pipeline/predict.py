@@ -94,7 +94,8 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
     first = solve(kinematic, x0, backend=backend, max_iterations=iterations, tolerance=tolerance, log=log)
     phases.append(_phase("kinematic", first))
     x_start = first.x
-    if first.status.value == "interrupted":
+    if first.status.value in ("interrupted", "infeasible"):
+        # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
         result = first
     else:
         offset = first.iterations

@@ -109,6 +109,39 @@ def trajectory_table(problem, ev) -> tuple[list[str], np.ndarray, list[str]]:
     return cols, data, stage_names
 
 
+def diagnosis(problem) -> list[str]:
+    """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
+
+    Over a motion the ground must, on average, carry the loads and gravity: the
+    static reaction (``ZMPModel.static_reaction``) must press on the ground and
+    stay inside the friction cone, or the body has to be thrown about.
+    """
+    out = []
+    ft, fn = problem.zmp_model.static_reaction(problem.body.mass)
+    mu = problem.options.friction_use * problem.scenario.friction
+    weight = problem.body.mass * float(np.linalg.norm(problem.zmp_model.gravity))
+    if fn <= 0:
+        out.append(f"the loads lift the body: the static normal reaction is {fn:.0f} N (body weight {weight:.0f} N)")
+    elif abs(ft) > mu * fn:
+        out.append(f"the loads and the slope need |F_t|/F_n = {abs(ft) / fn:.2f} of the ground at rest "
+                   f"(F_t {ft:.0f} N, F_n {fn:.0f} N); the friction allows {mu:.2f}")
+    return out
+
+
+def violation_table(by_stage: dict, stage_names: list[str], tolerance: dict, units: dict) -> str:
+    """A text table of the constraint families violated beyond their tolerance, by stage, in their units."""
+    rows = [(k, v) for k, v in by_stage.items() if max(v, default=0.0) > tolerance.get(k, 0.0)]
+    if not rows:
+        return "  (no constraint violated beyond its tolerance)"
+    head = f"  {'constraint':<14}{'unit':>5}  " + " ".join(f"{j}:{n:<4}"[:9].rjust(9) for j, n in
+                                                           enumerate(stage_names))
+    lines = [head]
+    for name, values in rows:
+        lines.append(f"  {name:<14}{units.get(name, ''):>5}  " + " ".join(
+            (f"{v:9.2e}" if v > tolerance.get(name, 0.0) else f"{'.':>9}") for v in values))
+    return "\n".join(lines)
+
+
 def peak_torques(problem, ev) -> dict[str, float]:
     """Largest |joint torque| [N m] over the samples, per actuated joint (inverse dynamics, ``pipeline.torques``)."""
     from pipeline.torques import plan_torques
@@ -151,6 +184,7 @@ def write_results(prediction, out_dir) -> dict:
         "total_time_s": float(durations.sum()),
         "step_lengths_m": step_lengths(problem, ev),
         "peak_torque_Nm": peak_torques(problem, ev),
+        "diagnosis": [] if res.converged else diagnosis(problem),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
         "formulation": asdict(problem.options),
         "scenario": scenario_dict(prediction.scenario),

@@ -243,6 +243,11 @@ def _parse_boundary(r: Reader, item: object, f: str, body: Body) -> BoundaryCond
     y = r.optional_number(d.get("y"), f"{f}.y")
     if x is None and y is None:
         raise r.fail(f, "expected x, y or both")
+    if y is not None:
+        top = body.max_height(point)
+        if not 0.0 <= y <= top:
+            raise r.fail(f"{f}.y", f"expected a height in [0, {top:.2f}] m that this body's {point} can reach "
+                         f"(ground at 0), got {y:g}")
     return BoundaryCondition(point=point, at=at, x=x, y=y)
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.formulation import Problem
+from pipeline.formulation import NonFiniteError, Problem
 
 BACKENDS = ("scipy-slsqp", "nlopt-slsqp", "ipopt")
 
@@ -127,8 +127,14 @@ class _Scaled:
         return np.concatenate(out_v), np.vstack(out_j)
 
 
+#: Stall rule: stop as infeasible when, after ``STALL_WINDOW`` iterations, the scaled violation is still
+#: above ``STALL_VIOLATION`` and its best value over the last window is not half the best before it.
+STALL_WINDOW = 60
+STALL_VIOLATION = 100.0
+
+
 class _Tracker:
-    """Keeps the best point, writes the progress log, and notices a Ctrl-C (SIGINT)."""
+    """Keeps the best point, writes the progress log, notices a Ctrl-C (SIGINT) and a hopeless solve."""
 
     def __init__(self, problem: Problem, log: Callable[[IterationRecord], None] | None) -> None:
         self.problem, self.log_fn = problem, log
@@ -136,15 +142,47 @@ class _Tracker:
         self.best_x, self.best_key = None, None
         self.records: list[IterationRecord] = []
         self.interrupted = False
+        self.stalled: str | None = None
+        self.numerical: str | None = None          # the first NaN/Inf seen, where it arose
+
+    @property
+    def stop(self) -> bool:
+        return self.interrupted or self.stalled is not None or self.numerical is not None
+
+    def guard(self, fn):
+        """``fn`` with a NaN/Inf (NonFiniteError) recorded and turned into a NaN result the solver rejects."""
+        def wrapped(*args):
+            try:
+                return fn(*args)
+            except NonFiniteError as exc:
+                self.numerical = self.numerical or str(exc)
+                raise
+        return wrapped
+
+    def _check_stall(self) -> None:
+        viol = [r.max_violation for r in self.records]
+        if len(viol) <= STALL_WINDOW + 1:
+            return
+        recent, before = min(viol[-STALL_WINDOW:]), min(viol[:-STALL_WINDOW])
+        if recent > STALL_VIOLATION and recent > 0.5 * before:
+            self.stalled = (f"stopped as infeasible: the constraint violation is still {recent:.3g} x its "
+                            f"tolerance and has not halved in {STALL_WINDOW} iterations")
 
     def visit(self, x: np.ndarray, iteration: int) -> None:
-        cost = self.problem.cost(x)[0]
-        viol = scaled_violation(self.problem.violations(x))
+        try:
+            cost = self.problem.cost(x)[0]
+            viol = scaled_violation(self.problem.violations(x))
+        except NonFiniteError as exc:        # not a candidate; the solve stops (``stop``)
+            if iteration == 0:
+                raise                        # the starting point itself: nothing to return
+            self.numerical = self.numerical or str(exc)
+            return
         key = (max(viol, 1.0), cost)
         if self.best_key is None or key < self.best_key:
             self.best_x, self.best_key = np.array(x, copy=True), key
         rec = IterationRecord(iteration, cost, viol, time.perf_counter() - self.start)
         self.records.append(rec)
+        self._check_stall()
         if self.log_fn is not None:
             self.log_fn(rec)
 
@@ -166,19 +204,28 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     t0 = time.perf_counter()
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": _ipopt}[backend]
     previous = _catch_sigint(tracker)
+    numerical = None
     try:
         x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker)
         tracker.visit(np.clip(x, lo, hi), iterations)
     except KeyboardInterrupt:
         tracker.interrupted = True
         ok, iterations, message, limit = False, len(tracker.records) - 1, "interrupted", False
+    except NonFiniteError as exc:             # NaN/Inf in an evaluation: stop, keep the best point so far
+        tracker.numerical = tracker.numerical or str(exc)
+        ok, iterations, message, limit = False, len(tracker.records) - 1, tracker.numerical, False
     finally:
         _restore_sigint(previous)
+    numerical = tracker.numerical
     x = tracker.best_x
     viol = problem.violations(x)
     feasible = scaled_violation(viol) <= 1.0
     if tracker.interrupted:
         status, message = Status.INTERRUPTED, "interrupted by the user (SIGINT)"
+    elif numerical is not None:
+        status, message = Status.FAILED, numerical
+    elif tracker.stalled is not None:
+        status, message = Status.INFEASIBLE, tracker.stalled
     elif feasible and ok:
         status = Status.CONVERGED
     elif limit:
@@ -221,7 +268,7 @@ def _scipy(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     def callback(xk):
         count[0] += 1
         tracker.visit(xk, count[0])
-        if tracker.interrupted:
+        if tracker.stop:
             raise StopIteration
 
     cons = [{"type": "eq", "fun": lambda x: nlp.eq(x)[0], "jac": lambda x: nlp.eq(x)[1]},
@@ -248,7 +295,7 @@ def _nlopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
         count[0] += 1
         if count[0] % 5 == 0:
             tracker.visit(x, count[0])
-        if tracker.interrupted:
+        if tracker.stop:
             opt.force_stop()
         return float(f)
 
@@ -344,15 +391,19 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     damping = HESSIAN_DAMPING
 
     class _NLP:
+        @tracker.guard
         def objective(self, x):
             return nlp.f(x)[0]
 
+        @tracker.guard
         def gradient(self, x):
             return nlp.f(x)[1]
 
+        @tracker.guard
         def constraints(self, x):
             return np.concatenate([tv.value for _, tv, _, _ in problem.constraint_values(x)]) / scale
 
+        @tracker.guard
         def jacobian(self, x):
             jac = np.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)])
             return jac[rows, cols] / scale[rows]
@@ -373,7 +424,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
             count[0] = iter_count
             if problem.last_x is not None and iter_count > 0:
                 tracker.visit(problem.last_x, iter_count)
-            return not tracker.interrupted
+            return not tracker.stop
 
     big = 1e19
     solver = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=_NLP(),
@@ -389,7 +440,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     status = info["status"]
     tracker.visit(x, count[0])
     ok = status in (0, 1)
-    if status == 5:                          # user requested stop (SIGINT)
+    if status == 5 and tracker.stalled is None and tracker.numerical is None:    # user requested stop (SIGINT)
         tracker.interrupted = True
     return x, ok, count[0], info["status_msg"].decode() if isinstance(info["status_msg"], bytes) \
         else str(info["status_msg"]), status == -1

@@ -62,7 +62,8 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     for load in zmp_model.loads:
         k = kin.index[load.point]
         Q -= np.einsum("ndq,d->nq", data.jac[:, k], np.asarray(load.force, float))
-        seg = [s.name for s in body.segments].index(body.point_owner[load.point])
+        owner = body.point_owner.get(load.point) or next(s.name for s in body.segments if s.parent is None)
+        seg = [s.name for s in body.segments].index(owner)        # the root point belongs to the base
         Q -= load.moment * kin.A[seg][None, :]
     zmp = zmp_model.from_kinematics(_subset(data, zmp_model.points))
     ground = np.column_stack([zmp.tangential, zmp.normal])                       # (n, 2)

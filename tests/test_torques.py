@@ -76,3 +76,34 @@ def test_trajectory_csv_and_result_json_carry_the_torques(tmp_path):
 def test_the_ground_force_goes_where_the_zmp_is():
     assert np.allclose(leading_share([0.0, 0.05, 0.2, -1.0], 0.0, 0.2), [0.0, 0.25, 1.0, 0.0])
     assert leading_share(0.3, 0.1, 0.1) == 0.5
+
+
+def test_torques_with_moments_and_loads_anywhere_agree_with_mujoco(body):
+    """Random states, loads with moments at the root point, the shoulder and a hand, on a slope."""
+    from dataclasses import replace
+
+    from pipeline.kinematics import Kinematics
+    from pipeline.scenario import default_scenario
+    from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
+    from tests.conftest import random_state
+    from validate.mjcf import build_model
+
+    loads = (AppliedLoad("hip", (30.0, -20.0), 7.0), AppliedLoad("shoulder", (-120.0, 15.0), -4.0),
+             AppliedLoad("r_hand", (0.0, -60.0), 2.0))
+    scenario = replace(default_scenario(slope=0.2), loads=loads)
+    model = build_model(body, scenario)
+    q, qd, qdd = random_state(np.random.default_rng(5), 12, body)
+    kin = Kinematics(body)
+    ours = joint_torques(kin, ZMPModel(kin, gravity_vector(0.2), loads), q, qd, qdd, ["r_heel"] * 12, ["l_toe"] * 12)
+    data = mujoco.MjData(model)
+    idx = qpos_index(model, body)
+    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    jacp = np.zeros((3, model.nv))
+    act = [body.coordinate_index(c) for c in body.actuated]
+    for k in range(12):
+        need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
+        g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site("r_heel").id,
+                          model.site("l_toe").id, jacp)
+        theirs = (need - g)[idx]
+        assert np.allclose(ours.torque[k, act], theirs[act], atol=1e-5 * max(1.0, np.abs(theirs[act]).max()))

@@ -1,0 +1,113 @@
+"""Asking for the impossible ends quickly with a report; NaN is caught and located; bad input is one line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from pipeline.scenario import parse_scenario, scenario_path
+
+WALK = yaml.safe_load(scenario_path("walk").read_text())
+
+
+def _write(tmp_path, name, **changes):
+    doc = json.loads(json.dumps(WALK))
+    doc["name"] = name
+    for key, value in changes.items():
+        node = doc
+        *path, last = key.split(".")
+        for p in path:
+            node = node[p]
+        node[last] = value
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.mark.parametrize("name,changes,cause", [
+    ("push-5000", {"loads": [{"point": "shoulder", "force": [-5000.0, 0.0]}]}, "friction allows"),
+    ("slope-1.1", {"ground.slope": 1.1}, "friction allows"),
+    ("stride-6", {"boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
+                               {"point": "l_toe", "at": "end", "x": 6.0}]}, None),
+])
+def test_impossible_scenarios_stop_as_infeasible_with_a_report(tmp_path, capsys, name, changes, cause):
+    from pipeline.cli import main
+
+    path = _write(tmp_path, name, **changes)
+    out = tmp_path / "out"
+    assert main(["optimize", str(path), "-o", str(out), "--quiet"]) == 3
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["status"] == "infeasible" and "has not halved" in doc["message"]
+    assert doc["iterations"] < 400                          # stopped by the stall rule, not the iteration limit
+    assert len(doc["violations_by_stage"]["zmp_support"]) == len(doc["stage_names"])
+    assert doc["initial_violations_by_stage"]
+    if cause:
+        assert any(cause in c for c in doc["diagnosis"])
+    err = capsys.readouterr().err
+    assert "initial guess: largest violation per stage" in err and "final iterate" in err
+    assert "0:LDS" in err and "Traceback" not in err
+
+
+def test_a_nan_in_an_evaluation_is_reported_with_its_term_and_stage(monkeypatch):
+    from pipeline.formulation import NonFiniteError
+    from pipeline.predict import build_problem
+    from pipeline.solve import Status, solve
+
+    problem, x0, _ = build_problem(parse_scenario(WALK, "walk.yaml"))
+    ev = problem.evaluate(x0)
+    ev.zmp.x[3 * (problem.samples.per_stage + 1) + 2] = np.nan           # stage 3, sample 2
+    with pytest.raises(NonFiniteError, match=r"zmp_support at stage 3 \(RSS\), sample 2"):
+        problem.constraint_values(x0)
+
+    term = next(t for t in problem.constraints if t.name == "normal_force")
+    original = term.evaluate
+
+    def poisoned(e):                      # Inf once the iterate has moved away from the start
+        tv = original(e)
+        if np.abs(e.x - x0).max() > 1e-3:
+            tv.value[-1] = np.inf
+        return tv
+
+    monkeypatch.setattr(term, "evaluate", poisoned)
+    problem._cache = None
+    res = solve(problem, x0, max_iterations=5)
+    assert res.status == Status.FAILED and "non-finite value in normal_force at stage 8 (LDS)" in res.message
+    assert res.x is not None and np.all(np.isfinite(res.x))
+
+
+def test_a_target_no_body_can_reach_is_an_input_error(tmp_path, capsys):
+    from pipeline.cli import main
+
+    path = _write(tmp_path, "reach", boundary=[{"point": "r_hand", "at": "end", "x": 2.0, "y": 2.9},
+                                                {"point": "l_toe", "at": "start", "x": 0.0}])
+    assert main(["optimize", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "boundary[0].y" in err and "can reach" in err
+
+
+@pytest.mark.parametrize("old,new,field", [
+    ("mass: 80.0", "mass: .nan", "body.mass"),
+    ("mass: 80.0", "mass: 400", "body.mass"),
+    ("slope: 0.0", "slope: 1.5", "ground.slope"),
+    ("[LDS, LSS, RDS,", "[LDS, RSS, RDS,", "stepping.pattern[1]"),
+    ("DS: [0.08, 0.4]", "DS: [0.5, 0.1]", "stepping.duration_bounds.DS"),
+    ("total_time: 2.6", "total_time: 60", "stepping.total_time"),
+    ("loads: []", "loads: [{point: shouldr, force: [1, 2]}]", "loads[0].point"),
+    ("loads: []", "loads: [{point: shoulder, force: [1]}]", "loads[0].force"),
+    ("loads: []", "loads: [{point: shoulder, force: [1, 2], torque: 3}]", "loads[0].torque"),
+    ("samples_per_stage: 10", "samples_per_stage: ten", "samples_per_stage"),
+    ("mass: 80.0", "mass: !!python/object/apply:os.system [ls]", "invalid YAML"),
+])
+def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
+    from pipeline.cli import main
+
+    text = scenario_path("walk").read_text()
+    assert old in text
+    path = tmp_path / "bad.yaml"
+    path.write_text(text.replace(old, new, 1))
+    assert main(["optimize", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err and field in err and "Traceback" not in err
