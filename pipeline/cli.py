@@ -296,11 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    import os
+    if "mujoco" not in sys.modules:           # MuJoCo reads MUJOCO_GL once, when first imported
+        from validate.gl import choose_backend
 
-    # Headless rendering: MuJoCo reads MUJOCO_GL when it is first imported, so set it before any command runs.
-    if "mujoco" not in sys.modules and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        os.environ.setdefault("MUJOCO_GL", "egl")
+        choose_backend()
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import os
+from validate.gl import choose_backend
 
-# Offscreen rendering in the tests (MuJoCo reads this when it is first imported).
-if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-    os.environ.setdefault("MUJOCO_GL", "egl")
+choose_backend()          # offscreen rendering in the tests; MuJoCo reads MUJOCO_GL when first imported
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -124,3 +124,23 @@ def test_view_without_a_display_says_so(push_run, monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["view", str(push_run)]) == 2
     assert "no display" in capsys.readouterr().err
+
+
+def test_the_gl_backend_prefers_egl_then_osmesa_and_keeps_the_users_choice(monkeypatch):
+    import ctypes.util
+
+    from validate.gl import choose_backend
+
+    for var in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(var, raising=False)
+    found = {"EGL": None, "OSMesa": "libOSMesa.so.8"}
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: found.get(name))
+    assert choose_backend() == "osmesa"
+    monkeypatch.delenv("MUJOCO_GL")
+    found["EGL"] = "libEGL.so.1"
+    assert choose_backend() == "egl"
+    monkeypatch.setenv("MUJOCO_GL", "glfw")
+    assert choose_backend() == "glfw"
+    monkeypatch.delenv("MUJOCO_GL")
+    monkeypatch.setenv("DISPLAY", ":0")
+    assert choose_backend() is None

@@ -1,8 +1,8 @@
 """Offscreen video of a planned or replayed motion in its MJCF model (issue 5), and the passive viewer.
 
 Frames come from MuJoCo's ``Renderer`` (headless: ``MUJOCO_GL=egl``, or
-``osmesa`` when EGL is missing; the variable must be set before ``mujoco`` is
-first imported, which ``pipeline.cli`` does).  A side camera follows the
+``osmesa`` when EGL is missing; ``validate.gl.choose_backend`` sets it before
+``mujoco`` is first imported, which ``pipeline.cli`` does).  A side camera follows the
 pelvis; each applied load is drawn as a red arrow at its site (0.6 m per
 500 N).  The model is the directory's own ``model.xml``: the floor is level in
 the model frame and a slope shows as tilted gravity, not a tilted floor.
