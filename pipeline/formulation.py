@@ -72,9 +72,9 @@ class Options:
     stance_tolerance: float = 5e-4
     slip_tolerance: float = 5e-3
     zmp_margin: float = 0.02
-    min_normal_force: float = 0.1
+    min_normal_force: float = 0.3
     clearance: float = 0.01
-    friction_use: float = 1.0
+    friction_use: float = 0.9
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5
     com_acceleration_weight: float = 0.03
@@ -114,6 +114,19 @@ class Layout:
         breaks = self.breaks_from_durations @ durations
         knots, dk_db = clamped_knot_vector(breaks)
         return knots, dk_db @ self.breaks_from_durations
+
+
+def samples_per_stage(requested: int, spans: int) -> int:
+    """Samples per stage actually used: ``requested`` rounded up to a multiple of ``spans``.
+
+    Every interior knot is then a sample.  The accelerations of a cubic
+    B-spline are linear between knots, so the ground reaction and the ZMP
+    peak at or near the knots: with 10 samples on 3 spans the knots fell
+    between samples and the friction ratio reached 1.6 (climb-0.5, friction
+    1.0) and the ZMP left the support by 1.9 cm (push-500) there; with 12,
+    at most 0.98 and 0.
+    """
+    return spans * -(-requested // spans)
 
 
 @dataclass(frozen=True)
@@ -675,7 +688,8 @@ class Problem:
         self.options = options or Options()
         self.stages = stages(scenario.pattern)
         self.layout = Layout(len(self.stages), self.options.spans_per_stage, self.body.n_coordinates)
-        self.samples = Samples.build(len(self.stages), self.options.spans_per_stage, scenario.samples_per_stage)
+        self.samples = Samples.build(len(self.stages), self.options.spans_per_stage,
+                                     samples_per_stage(scenario.samples_per_stage, self.options.spans_per_stage))
         self.kin = Kinematics(self.body)
         self.zmp_model = ZMPModel(self.kin, gravity_vector(scenario.slope), scenario.loads)
         names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})

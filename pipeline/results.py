@@ -109,6 +109,48 @@ def trajectory_table(problem, ev) -> tuple[list[str], np.ndarray, list[str]]:
     return cols, data, stage_names
 
 
+#: Grid of the between-samples check [s].
+DENSE_STEP_S = 0.001
+
+
+def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]:
+    """The constraints on a dense time grid, where the optimizer does not look (it sees the samples only).
+
+    Largest ZMP distance outside the base of support [m], smallest normal
+    reaction [body weights], largest |F_t| / F_n, largest |y| of a stance
+    point [m], largest |x velocity| of a non-slipping stance point [m/s].
+    """
+    from scipy.interpolate import BSpline
+
+    from pipeline.stepping import FOOT_POINTS
+
+    _, durations = problem.layout.split(ev.x)
+    edges = np.concatenate([[0.0], np.cumsum(durations)])
+    t = np.linspace(0.0, edges[-1], max(2, int(round(edges[-1] / step)) + 1))
+    spline = BSpline(ev.knots, ev.ctrl, 3)
+    q, qd, qdd = spline(t), spline(t, 1), spline(t, 2)
+    zmp = problem.zmp_model.evaluate(q, qd, qdd)
+    stage = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(durations) - 1)
+    feet = problem.body.foot_points
+    kin = problem.kin
+    pts = kin.evaluate(q, qd, points=np.array([kin.index[feet[k]] for k in FOOT_POINTS]))
+    col = {k: i for i, k in enumerate(FOOT_POINTS)}
+    rows = np.arange(len(t))
+    lo = pts.pos[rows, [col[problem.stages[j].trailing] for j in stage], 0]
+    hi = pts.pos[rows, [col[problem.stages[j].leading] for j in stage], 0]
+    weight = problem.body.mass * float(np.linalg.norm(problem.zmp_model.gravity))
+    height = max((abs(pts.pos[k, col[p], 1]) for k, j in enumerate(stage) for p in problem.stages[j].contact),
+                 default=0.0)
+    slip = max((abs(pts.vel[k, col[p], 0]) for k, j in enumerate(stage) for p in problem.stages[j].no_slip),
+               default=0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.abs(zmp.tangential) / zmp.normal
+    return {"zmp_outside_support_m": float(np.max(np.maximum(lo - zmp.x, 0) + np.maximum(zmp.x - hi, 0))),
+            "normal_force_min_bw": float(zmp.normal.min() / weight),
+            "friction_ratio_max": float(np.max(np.where(zmp.normal > 0, ratio, np.inf))),
+            "stance_height_max_m": float(height), "stance_slip_max_mps": float(slip), "grid_step_s": step}
+
+
 def diagnosis(problem) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
 
@@ -184,6 +226,8 @@ def write_results(prediction, out_dir) -> dict:
         "total_time_s": float(durations.sum()),
         "step_lengths_m": step_lengths(problem, ev),
         "peak_torque_Nm": peak_torques(problem, ev),
+        "samples_per_stage_used": int(problem.samples.per_stage),
+        "between_samples": between_samples(problem, ev),
         "diagnosis": [] if res.converged else diagnosis(problem),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
         "formulation": asdict(problem.options),

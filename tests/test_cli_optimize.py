@@ -53,7 +53,9 @@ def test_trajectory_csv_has_the_documented_columns(walk_run):
     assert list(cols)[:len(expected)] == expected
     for point in load_body().point_names:
         assert f"{point}_x" in cols and f"{point}_y" in cols
-    assert len(rows) == 9 * 11
+    used = json.loads((out / "result.json").read_text())["samples_per_stage_used"]
+    assert used == 12                                     # the scenario's 10, rounded up to 4 per span
+    assert len(rows) == 9 * (used + 1)
     assert {r["stage_name"] for r in rows} == {"LDS", "LSS", "RDS", "RSS"}
     zmp = np.array([float(r["zmp_x"]) for r in rows])
     lo = np.array([float(r["bs_min"]) for r in rows])

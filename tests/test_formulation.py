@@ -88,3 +88,10 @@ def test_the_sparsity_check_sees_a_term_that_couples_distant_samples():
         assert _outside_structure(problem, x0)["end_minus_start"] > 0
     finally:
         problem.constraints[:] = saved
+
+
+def test_samples_per_stage_is_rounded_up_to_put_a_sample_on_every_knot():
+    from pipeline.formulation import samples_per_stage
+
+    assert [samples_per_stage(n, 3) for n in (1, 9, 10, 12)] == [3, 9, 12, 12]
+    assert samples_per_stage(5, 2) == 6 and samples_per_stage(7, 1) == 7

@@ -109,3 +109,17 @@ def test_matches_the_golden_summary(name):
     np.testing.assert_allclose(durations, golden["stage_durations_s"], atol=0.03)
     np.testing.assert_allclose(step_lengths(problem, problem.evaluate(pred.result.x)),
                                golden["step_lengths_m"], atol=0.03)
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_constraints_hold_between_the_samples_too(name):
+    """On a 1 ms grid (where the optimizer does not look): ZMP in support, friction and normal force kept."""
+    from pipeline.results import between_samples
+
+    pred = optimized(name)
+    problem = pred.problem
+    dense = between_samples(problem, problem.evaluate(pred.result.x))
+    assert dense["zmp_outside_support_m"] <= 0.005
+    assert dense["friction_ratio_max"] <= problem.scenario.friction
+    assert dense["normal_force_min_bw"] > 0.25
+    assert dense["stance_height_max_m"] <= 1e-3 and dense["stance_slip_max_mps"] <= 0.01

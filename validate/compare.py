@@ -54,9 +54,13 @@ class Validation:
 
 def inverse_check(plan: Plan) -> tuple[float, dict]:
     """Largest |MuJoCo inverse-dynamics ZMP - predicted ZMP| [m] at the samples and on a 1 ms grid."""
+    from pipeline.formulation import samples_per_stage
+
     model = plan.model
     total = plan.total_time
-    samples = np.concatenate([plan.stage_times[j] + np.linspace(0, 1, plan.scenario.samples_per_stage + 1)
+    spans = (len(plan.knots) - 7) // len(plan.durations)          # clamped cubic: n_ctrl = spans + 3
+    per_stage = samples_per_stage(plan.scenario.samples_per_stage, spans)
+    samples = np.concatenate([plan.stage_times[j] + np.linspace(0, 1, per_stage + 1)
                               * plan.durations[j] for j in range(len(plan.durations))])
     dense = np.linspace(0.0, total, int(round(total / DENSE_STEP_S)) + 1)
     zmp_model = ZMPModel(Kinematics(plan.body), gravity_vector(plan.scenario.slope), plan.scenario.loads)
