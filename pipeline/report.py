@@ -101,6 +101,7 @@ def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
 def zmp_figure(plan, path: Path, validation: dict | None = None, replay=None) -> None:
     """``zmp.png``: x_ZMP in its base-of-support band over time, stages shaded; the replay's CoP if given."""
     from pipeline.kinematics import Kinematics
+    from pipeline.stepping import support_points
     from pipeline.zmp import ZMPModel, gravity_vector
 
     plt = require_matplotlib()
@@ -108,14 +109,12 @@ def zmp_figure(plan, path: Path, validation: dict | None = None, replay=None) ->
     kin = Kinematics(body)
     t = np.linspace(0.0, plan.total_time, max(200, int(plan.total_time * 500)))
     q, qd, qdd = plan.state(t)
-    data = kin.evaluate(q, qd, qdd)
-    zmp = ZMPModel(kin, gravity_vector(sc.slope), sc.loads).from_kinematics(
-        kin.evaluate(q, qd, qdd, points=ZMPModel(kin, gravity_vector(sc.slope), sc.loads).points)).x
-    stage_of = plan.stage_at(t)
-    lo = np.array([data.pos[k, kin.index[body.foot_points[plan.stages[j].trailing]], 0]
-                   for k, j in enumerate(stage_of)])
-    hi = np.array([data.pos[k, kin.index[body.foot_points[plan.stages[j].leading]], 0]
-                   for k, j in enumerate(stage_of)])
+    zmp = ZMPModel(kin, gravity_vector(sc.slope), sc.loads).evaluate(q, qd, qdd).x
+    trailing, leading = support_points(plan.stages, plan.stage_at(t), body.foot_points)
+    pos = kin.evaluate(q).pos
+    rows = np.arange(len(t))
+    lo = pos[rows, [kin.index[p] for p in trailing], 0]
+    hi = pos[rows, [kin.index[p] for p in leading], 0]
     fig, ax = plt.subplots(figsize=(10, 4))
     _stage_shading(ax, plan)
     ax.fill_between(t, lo, hi, color="tab:green", alpha=0.25, label="base of support")
@@ -165,6 +164,7 @@ def write_report(plan) -> list[Path]:
     import json
 
     from pipeline.kinematics import Kinematics
+    from pipeline.stepping import support_points
     from pipeline.torques import joint_torques
     from pipeline.zmp import ZMPModel, gravity_vector
 
@@ -191,11 +191,9 @@ def write_report(plan) -> list[Path]:
     series_figure(plan, t, {c: q[:, i] for i, c in enumerate(body.coordinates)}, "m or rad",
                   f"{sc.name}: coordinates", written[2])
     kin = Kinematics(body)
-    stage = plan.stage_at(t)
-    feet = body.foot_points
+    trailing, leading = support_points(plan.stages, plan.stage_at(t), body.foot_points)
     tau = joint_torques(kin, ZMPModel(kin, gravity_vector(sc.slope), sc.loads), q, qd, qdd,
-                        [feet[plan.stages[j].trailing] for j in stage],
-                        [feet[plan.stages[j].leading] for j in stage]).actuated(body)
+                        trailing, leading).actuated(body)
     series_figure(plan, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
     return written

@@ -57,6 +57,17 @@ class Stage:
         return self.kind[1:]
 
 
+def support_points(stage_list, stage_of, foot_points: dict[str, str]) -> tuple[list[str], list[str]]:
+    """Body point names of the trailing and leading support point at each sample.
+
+    ``stage_list`` from ``stages``, ``stage_of`` the stage index of each
+    sample, ``foot_points`` the body's LH/LT/RH/RT -> point-name map.
+    """
+    trailing = [foot_points[stage_list[j].trailing] for j in stage_of]
+    leading = [foot_points[stage_list[j].leading] for j in stage_of]
+    return trailing, leading
+
+
 def stages(pattern: tuple[str, ...] | list[str]) -> tuple[Stage, ...]:
     """The stages of a stepping pattern."""
     out = []

@@ -85,8 +85,7 @@ def _subset(data, points):
 
 def plan_torques(problem, ev) -> JointTorques:
     """Joint torques at the samples of a formulation evaluation (contact points from each sample's stage)."""
-    feet = problem.body.foot_points
-    st = problem.samples.stage
-    trailing = [feet[problem.stages[j].trailing] for j in st]
-    leading = [feet[problem.stages[j].leading] for j in st]
+    from pipeline.stepping import support_points
+
+    trailing, leading = support_points(problem.stages, problem.samples.stage, problem.body.foot_points)
     return joint_torques(problem.kin, problem.zmp_model, ev.q, ev.qd, ev.qdd, trailing, leading)
