@@ -90,13 +90,13 @@ def scenario_dict(scenario) -> dict:
     return d
 
 
-def trajectory_table(problem, ev) -> tuple[list[str], np.ndarray, list[str]]:
-    """Column names, numeric rows (one per sample) and stage names of trajectory.csv."""
-    from pipeline.torques import plan_torques
+def trajectory_table(problem, ev, tau: np.ndarray) -> tuple[list[str], np.ndarray, list[str]]:
+    """Column names, numeric rows (one per sample) and stage names of trajectory.csv.
 
+    ``tau`` (n, 10): the actuated joints' torques at the samples [N m] (``pipeline.torques.plan_torques``).
+    """
     body, kin = problem.body, problem.kin
     zmp = ev.zmp
-    tau = plan_torques(problem, ev).actuated(body)
     lo_x, _, hi_x, _ = problem.support_bounds(ev)
     names = list(body.point_names)
     pos = kin.evaluate(ev.q, points=np.array([kin.index[n] for n in names])).pos
@@ -184,16 +184,14 @@ def violation_table(by_stage: dict, stage_names: list[str], tolerance: dict, uni
     return "\n".join(lines)
 
 
-def peak_torques(problem, ev) -> dict[str, float]:
-    """Largest |joint torque| [N m] over the samples, per actuated joint (inverse dynamics, ``pipeline.torques``)."""
-    from pipeline.torques import plan_torques
-
-    tau = plan_torques(problem, ev).actuated(problem.body)
-    return {j: float(np.abs(tau[:, i]).max()) for i, j in enumerate(problem.body.actuated)}
+def peak_torques(body, tau: np.ndarray) -> dict[str, float]:
+    """Largest |joint torque| [N m] over the samples, per actuated joint; ``tau`` as in ``trajectory_table``."""
+    return {j: float(np.abs(tau[:, i]).max()) for i, j in enumerate(body.actuated)}
 
 
 def write_results(prediction, out_dir) -> dict:
     """Write result.json, trajectory.csv, solution.npz and model.xml atomically; returns result.json's data."""
+    from pipeline.torques import plan_torques
     from validate.mjcf import write_mjcf
 
     out = Path(out_dir)
@@ -203,6 +201,7 @@ def write_results(prediction, out_dir) -> dict:
     _, durations = problem.layout.split(res.x)
     _, durations0 = problem.layout.split(prediction.x0)
     cost_terms = {term.name: float(term.evaluate(ev).value[0]) for _, term in problem.costs}
+    tau = plan_torques(problem, ev).actuated(problem.body)           # trajectory.csv and result.json
     summary = {
         "status": res.status.value,
         "converged": res.converged,
@@ -225,7 +224,7 @@ def write_results(prediction, out_dir) -> dict:
         "initial_stage_durations_s": durations0.tolist(),
         "total_time_s": float(durations.sum()),
         "step_lengths_m": step_lengths(problem, ev),
-        "peak_torque_Nm": peak_torques(problem, ev),
+        "peak_torque_Nm": peak_torques(problem.body, tau),
         "samples_per_stage_used": int(problem.samples.per_stage),
         "between_samples": between_samples(problem, ev),
         "diagnosis": [] if res.converged else diagnosis(problem),
@@ -239,7 +238,7 @@ def write_results(prediction, out_dir) -> dict:
                   "total_time": "s", "bounds": "rad or m", "peak_torque_Nm": "N m"},
         "versions": versions(),
     }
-    cols, data, stage_names = trajectory_table(problem, ev)
+    cols, data, stage_names = trajectory_table(problem, ev, tau)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(cols[:2] + ["stage_name"] + cols[2:])
