@@ -150,7 +150,7 @@ class _Tracker:
         return self.interrupted or self.stalled is not None or self.numerical is not None
 
     def guard(self, fn):
-        """``fn`` with a NaN/Inf (NonFiniteError) recorded and turned into a NaN result the solver rejects."""
+        """``fn`` with the first NaN/Inf (NonFiniteError) recorded before it propagates (IPOPT callbacks)."""
         def wrapped(*args):
             try:
                 return fn(*args)
@@ -204,7 +204,6 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     t0 = time.perf_counter()
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": _ipopt}[backend]
     previous = _catch_sigint(tracker)
-    numerical = None
     try:
         x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker)
         tracker.visit(np.clip(x, lo, hi), iterations)
@@ -216,14 +215,13 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
         ok, iterations, message, limit = False, len(tracker.records) - 1, tracker.numerical, False
     finally:
         _restore_sigint(previous)
-    numerical = tracker.numerical
     x = tracker.best_x
     viol = problem.violations(x)
     feasible = scaled_violation(viol) <= 1.0
     if tracker.interrupted:
         status, message = Status.INTERRUPTED, "interrupted by the user (SIGINT)"
-    elif numerical is not None:
-        status, message = Status.FAILED, numerical
+    elif tracker.numerical is not None:
+        status, message = Status.FAILED, tracker.numerical
     elif tracker.stalled is not None:
         status, message = Status.INFEASIBLE, tracker.stalled
     elif feasible and ok:

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from pipeline.kinematics import Kinematics
+from pipeline.torques import leading_share
 from pipeline.zmp import ZMPModel, gravity_vector
 from validate.inverse import apply_loads, generalized_force_needed
 from validate.mjcf import qpos_index
@@ -172,7 +173,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     grf_ref = np.column_stack([planned.tangential, planned.normal])
     m = n + 1 if diverged is None else diverged
     return ReplayRecord(t=t[:m], q=rec_q[:m], q_ref=q[:m], cop=cop[:m], grf=grf[:m], cop_moment=cop_moment[:m],
-                        zmp_ref=planned.x[:m], grf_ref=grf_ref[:m], stage=plan.stage_at(t)[:m], fell=fell[:m],
+                        zmp_ref=planned.x[:m], grf_ref=grf_ref[:m], stage=stage_of[:m], fell=fell[:m],
                         friction=friction[:m], points=points[:m], wall_time_s=time.perf_counter() - start,
                         diverged_at_s=None if diverged is None else float(t[diverged]))
 
@@ -196,7 +197,7 @@ def _ground_share(model, data, needed, root, px, pz, trailing, leading, jacp) ->
     fx, fz, m = needed[root[0]], needed[root[1]], needed[root[2]]
     xa, xb = data.site_xpos[trailing][0], data.site_xpos[leading][0]
     x = px + (m - pz * fx) / fz if fz > 1e-9 else 0.5 * (xa + xb)
-    lam = float(np.clip((x - xa) / (xb - xa), 0.0, 1.0)) if abs(xb - xa) > 1e-9 else 0.5
+    lam = float(leading_share(x, xa, xb))
     force = np.array([fx, 0.0, fz])
     ground = np.zeros(model.nv)
     for site, share in ((trailing, 1.0 - lam), (leading, lam)):
