@@ -77,7 +77,7 @@ class Options:
     friction_use: float = 0.9
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5
-    com_acceleration_weight: float = 0.03
+    com_acceleration_weight: float = 0.07
     posture_weight: float = 0.1
 
 
@@ -157,6 +157,16 @@ class Samples:
 
     def __len__(self) -> int:
         return len(self.stage)
+
+    @property
+    def repeat(self) -> np.ndarray:
+        """(n,) bool: the sample is the instant of the one before it (the first sample of a later stage).
+
+        Constraints that do not depend on the stage (normal force, friction,
+        the height of a point on the ground in both stages) have one row per
+        instant: duplicated rows make the constraint Jacobian rank-deficient.
+        """
+        return (self.p == 0) & (self.stage > 0)
 
 
 class Evaluation:
@@ -335,27 +345,24 @@ class ComAccelerationCost(Term):
         return H
 
 
-class _PairPerSample(Term):
-    """Two rows per sample (a lower and an upper side, both written as ``g >= lower``)."""
-
-    def lower(self) -> float:
-        return 0.0
-
-    def rows(self):
-        n = len(self.problem.samples)
-        return np.concatenate([np.arange(n), np.arange(n)])
-
-    def bounds(self):
-        m = 2 * len(self.problem.samples)
-        return np.full(m, self.lower()), np.full(m, np.inf)
-
-
 #: Fraction of a stage over which the ZMP margin ramps up from 0 (see ``ZMPSupport``).
 MARGIN_RAMP = 0.25
 
 
-class ZMPSupport(_PairPerSample):
-    """ZMP inside the base of support (Eq. 18): rows ``x_ZMP - xi_m`` and ``xi_M - x_ZMP`` >= margin [m].
+class ZMPSupport(Term):
+    """ZMP inside the base of support (Eq. 18), in moment form [m]:
+
+        (x_ZMP - xi_m - margin_m) F_n / W >= 0   and   (xi_M - x_ZMP - margin_M) F_n / W >= 0,
+
+    ``W`` the body weight.  With ``F_n > 0`` (``NormalForce``) these are the
+    paper's ``xi_m <= x_ZMP <= xi_M`` with margins; multiplied by the normal
+    reaction they are the ground moments about the support's edges, which
+    are free of the ZMP's division by ``F_n`` (Eq. 6).  Measured: a 525 N
+    push warm-started from the 500 N solution converged in 68 iterations in
+    this form and stalled in the ratio form; push-250 converged in 70
+    iterations instead of 106-145, push-500 directly instead of only by
+    load continuation.  The rows' unit is metres of ZMP at one body weight of normal
+    reaction.
 
     At a stage change the ZMP passes over the point both supports share (the
     leading point of one stage is the trailing point of the next), so the
@@ -364,66 +371,116 @@ class ZMPSupport(_PairPerSample):
     its last ``MARGIN_RAMP``: ``margin * min(1, s / MARGIN_RAMP)`` and
     ``margin * min(1, (1 - s) / MARGIN_RAMP)``, ``s`` the sample's position in
     its stage (0..1).
+
+    The last sample of a stage and the first of the next are the same
+    instant, where ``x_ZMP <= shared`` and ``x_ZMP >= shared`` would be two
+    opposing inequalities with an empty interior: no constraint
+    qualification holds there, IPOPT's multipliers of such a pair can grow
+    without bound, and push-500 converged or stalled depending on rounding
+    (1 of 6 perturbed starts stalled).  They are one equality row instead
+    (``x_ZMP = shared``, the same feasible set); with it 8 of 8 perturbed
+    starts converged in 126-127 iterations.
     """
 
     name, unit = "zmp_support", "m"
 
-    def bounds(self):
+    def _mask(self):
+        """Rows kept of ``[lower side (n), upper side (n)]``, and which kept rows are equalities."""
+        pr = self.problem
+        s = pr.samples
+        n = len(s)
+        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1)
+        keep = np.concatenate([np.ones(n, bool), ~last])
+        equal = np.concatenate([s.repeat, np.zeros(n, bool)])[keep]
+        return keep, equal
+
+    def rows(self):
+        n = len(self.problem.samples)
+        keep, _ = self._mask()
+        return np.concatenate([np.arange(n), np.arange(n)])[keep]
+
+    def margins(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ramped margins of the trailing and the leading side at each sample [m], each (n,)."""
         pr = self.problem
         s = pr.samples.p / pr.samples.per_stage
         m = pr.options.zmp_margin
-        lower = m * np.minimum(1.0, s / MARGIN_RAMP)
-        upper = m * np.minimum(1.0, (1.0 - s) / MARGIN_RAMP)
-        return np.concatenate([lower, upper]), np.full(2 * len(s), np.inf)
+        return m * np.minimum(1.0, s / MARGIN_RAMP), m * np.minimum(1.0, (1.0 - s) / MARGIN_RAMP)
+
+    def bounds(self):
+        keep, equal = self._mask()
+        lo = np.zeros(int(keep.sum()))
+        return lo, np.where(equal, 0.0, np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         pr = self.problem
-        n = len(pr.samples)
-        rows = np.arange(n)
+        rows = np.arange(len(pr.samples))
         x, dx = ev.zmp.x, ev.zmp.dx
+        fn = (ev.zmp.normal / pr.weight)[:, None]
+        dfn = {k: v / pr.weight for k, v in ev.zmp.dnormal.items()}
         lo_x, lo_j, hi_x, hi_j = pr.support_bounds(ev)
-        above = ev.chain(rows, dx["q"] - lo_j, dx["qd"], dx["qdd"])
-        below = ev.chain(rows, hi_j - dx["q"], -dx["qd"], -dx["qdd"])
-        return TermValue(np.concatenate([x - lo_x, hi_x - x]), np.vstack([above, below]), self.rows())
+        m_lo, m_hi = self.margins()
+        behind, ahead = x - lo_x - m_lo, hi_x - x - m_hi            # distances inside [m]
+        b, a = behind[:, None], ahead[:, None]
+        above = ev.chain(rows, (dx["q"] - lo_j) * fn + b * dfn["q"], dx["qd"] * fn + b * dfn["qd"],
+                         dx["qdd"] * fn + b * dfn["qdd"])
+        below = ev.chain(rows, (hi_j - dx["q"]) * fn + a * dfn["q"], -dx["qd"] * fn + a * dfn["qd"],
+                         -dx["qdd"] * fn + a * dfn["qdd"])
+        keep, _ = self._mask()
+        value = np.concatenate([behind * fn[:, 0], ahead * fn[:, 0]])
+        return TermValue(value[keep], np.vstack([above, below])[keep], self.rows())
 
 
 class NormalForce(Term):
-    """Positive normal ground reaction (Eq. 6 denominator): ``F_n >= min_normal_force m g`` [N]."""
+    """Positive normal ground reaction (Eq. 6 denominator): ``F_n >= min_normal_force m g`` [N].
+
+    One row per instant (a stage change's two samples are one instant: a
+    second, identical row would make the constraint Jacobian rank-deficient).
+    """
 
     name, unit = "normal_force", "N"
 
     def rows(self):
-        return np.arange(len(self.problem.samples))
+        return np.flatnonzero(~self.problem.samples.repeat)
 
     def bounds(self):
         pr = self.problem
-        weight = pr.body.mass * np.linalg.norm(pr.zmp_model.gravity)
-        n = len(pr.samples)
-        return np.full(n, pr.options.min_normal_force * weight), np.full(n, np.inf)
+        n = len(self.rows())
+        return np.full(n, pr.options.min_normal_force * pr.weight), np.full(n, np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         d = ev.zmp.dnormal
         rows = self.rows()
-        return TermValue(ev.zmp.normal, ev.chain(rows, d["q"], d["qd"], d["qdd"]), rows)
+        return TermValue(ev.zmp.normal[rows], ev.chain(rows, d["q"][rows], d["qd"][rows], d["qdd"][rows]), rows)
 
 
-class Friction(_PairPerSample):
+class Friction(Term):
     """Friction cone of the total ground reaction: ``mu' F_n - F_t >= 0`` and ``mu' F_n + F_t >= 0`` [N],
-    with ``mu' = friction_use * mu``."""
+    with ``mu' = friction_use * mu``; one pair of rows per instant (as ``NormalForce``)."""
 
     name, unit = "friction", "N"
+
+    def _instants(self) -> np.ndarray:
+        return np.flatnonzero(~self.problem.samples.repeat)
+
+    def rows(self):
+        one = self._instants()
+        return np.concatenate([one, one])
+
+    def bounds(self):
+        m = len(self.rows())
+        return np.zeros(m), np.full(m, np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         pr = self.problem
         mu = pr.options.friction_use * pr.scenario.friction
-        n = len(pr.samples)
-        rows = np.arange(n)
+        rows = self._instants()
         z = ev.zmp
-        dn, dt = z.dnormal, z.dtangential
+        dn = {k: v[rows] for k, v in z.dnormal.items()}
+        dt = {k: v[rows] for k, v in z.dtangential.items()}
         plus = ev.chain(rows, mu * dn["q"] - dt["q"], mu * dn["qd"] - dt["qd"], mu * dn["qdd"] - dt["qdd"])
         minus = ev.chain(rows, mu * dn["q"] + dt["q"], mu * dn["qd"] + dt["qd"], mu * dn["qdd"] + dt["qdd"])
-        value = np.concatenate([mu * z.normal - z.tangential, mu * z.normal + z.tangential])
-        return TermValue(value, np.vstack([plus, minus]), self.rows())
+        fn, ft = z.normal[rows], z.tangential[rows]
+        return TermValue(np.concatenate([mu * fn - ft, mu * fn + ft]), np.vstack([plus, minus]), self.rows())
 
 
 class _PointRows(Term):
@@ -435,10 +492,14 @@ class _PointRows(Term):
     def _layout(self):
         pr = self.problem
         rows, names = [], []
+        repeat = pr.samples.repeat
         for n, j in enumerate(pr.samples.stage):
+            # a stage change's two samples are one instant: a point listed by both stages gets one row
+            before = self.point_rows(pr.stages[j - 1]) if repeat[n] else ()
             for pt in self.point_rows(pr.stages[j]):
-                rows.append(n)
-                names.append(pt)
+                if pt not in before:
+                    rows.append(n)
+                    names.append(pt)
         return np.array(rows, int), names
 
     def rows(self):
@@ -691,6 +752,8 @@ class Problem:
         self.samples = Samples.build(len(self.stages), self.options.spans_per_stage,
                                      samples_per_stage(scenario.samples_per_stage, self.options.spans_per_stage))
         self.kin = Kinematics(self.body)
+        #: body weight [N]
+        self.weight = self.body.mass * float(np.linalg.norm(gravity_vector(scenario.slope)))
         self.zmp_model = ZMPModel(self.kin, gravity_vector(scenario.slope), scenario.loads)
         names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})
         self.point_slot = {name: i for i, name in enumerate(names)}

@@ -152,14 +152,18 @@ def test_registry_covers_every_jacobian():
 
 @functools.lru_cache(maxsize=4)
 def _small_problem(form: str = "per-sample"):
-    """A 4-stage problem with a load and a slope, so that every term is non-trivial."""
+    """A 4-stage problem with a load and a slope, so that every term is non-trivial.
+
+    Its 1.6 s keep the random points near the initial guess away from a vanishing normal reaction,
+    where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
+    """
     from pipeline.formulation import Options
     from pipeline.predict import build_problem
     from pipeline.scenario import parse_scenario
 
     doc = {"name": "small", "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
-           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.2},
+           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
            "samples_per_stage": 4,

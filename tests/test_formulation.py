@@ -12,15 +12,53 @@ def test_zmp_margin_ramps_to_zero_where_supports_meet():
     """The margin holds mid-stage, is 0 on the trailing side at a stage's start and on the leading side at its end."""
     problem, _ = _small_problem()
     term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
-    lower, upper = term.bounds()
-    n = len(problem.samples)
-    above, below = lower[:n], lower[n:]                 # x - xi_m >= above, xi_M - x >= below
+    above, below = term.margins()                        # x - xi_m >= above, xi_M - x >= below
     s = problem.samples.p / problem.samples.per_stage
     m = problem.options.zmp_margin
-    assert m > 0 and np.all(np.isinf(upper))
+    assert m > 0
     assert np.all(above[s == 0] == 0) and np.all(below[s == 1] == 0)
     assert np.allclose(above[s >= MARGIN_RAMP], m) and np.allclose(below[s <= 1 - MARGIN_RAMP], m)
     assert np.all(np.diff(above[problem.samples.stage == 0]) >= 0)
+
+
+def test_a_stage_change_puts_the_zmp_on_the_shared_point_by_one_equality():
+    """Where stages meet, one equality row ``(x_ZMP - shared) F_n / W = 0`` replaces two opposing inequalities."""
+    problem, x0 = _small_problem()
+    term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
+    lower, upper = term.bounds()
+    rows = term.rows()
+    s = problem.samples
+    equal = lower == upper
+    assert np.array_equal(np.sort(rows[equal]), np.flatnonzero(s.repeat))     # one per stage change
+    last = np.flatnonzero((s.p == s.per_stage) & (s.stage < problem.layout.n_stages - 1))
+    n = len(s)
+    assert np.all(np.isin(last, rows[:n]))                                    # the lower side is kept ...
+    assert not np.any(np.isin(last, rows[n:]))                                # ... the opposing upper side is not
+    ev = problem.evaluate(x0)
+    tv = term.evaluate(ev)
+    feet = problem.body.foot_points
+    for r in np.flatnonzero(equal):
+        sample = rows[r]
+        stage = problem.stages[s.stage[sample]]
+        assert stage.trailing == problem.stages[s.stage[sample] - 1].leading        # the shared point
+        shared = ev.points.pos[sample, problem.point_slot[feet[stage.trailing]], 0]
+        expected = (ev.zmp.x[sample] - shared) * ev.zmp.normal[sample] / problem.weight
+        assert np.isclose(tv.value[r], expected)
+
+
+def test_one_row_per_instant_for_stage_independent_constraints():
+    """The two samples of a stage change are one instant: normal force, friction and a point on the ground in
+    both stages get one row there (duplicated rows make the constraint Jacobian rank-deficient)."""
+    problem, x0 = _small_problem()
+    s = problem.samples
+    for term in problem.constraints:
+        if term.name in ("normal_force", "friction"):
+            assert not np.any(np.isin(term.rows(), np.flatnonzero(s.repeat)))
+        if term.name in ("stance_height", "no_slip", "clearance"):
+            rows, names = term._layout()
+            keys = [(float(s.stage[r] + s.p[r] / s.per_stage), nm) for r, nm in zip(rows, names, strict=True)]
+            times = {k for k in keys}
+            assert len(times) == len(keys), term.name
 
 
 def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
