@@ -22,10 +22,17 @@ BACKENDS = ("scipy-slsqp", "nlopt-slsqp", "ipopt")
 #: Constraint scale per family [its unit]: a scaled violation of 1 is this much.
 SCALES = {"zmp_support": 0.01, "normal_force": 100.0, "friction": 100.0, "stance_height": 1e-3, "no_slip": 1e-2,
           "clearance": 1e-2, "boundary": 1e-3, "total_time": 1e-2}
-#: Levenberg-style damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal entry.
-#: The Hessian lacks the constraints' curvature; undamped, IPOPT took wandering steps on push-500 with the
-#: clearance profile (500 iterations, not converged); with 1e-5 it converges in ~100.
-HESSIAN_DAMPING = 1e-5
+#: Levenberg-Marquardt damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal
+#: entry, adapted during an IPOPT solve (``_Damping``): it starts at and never goes below the floor, grows
+#: tenfold (up to the cap) when the line search cuts a step below ``DAMPING_CUT`` and falls tenfold after
+#: ``DAMPING_GOOD`` full steps in a row.  The Hessian lacks the constraints' curvature: undamped, IPOPT took
+#: wandering steps; a fixed 1e-5 (the largest diagonal, of the acceleration terms, is ~1e5 times the median)
+#: damped most directions so much that push-500 crawled to an "acceptable" stop whose cost depended on the
+#: rounding (0.86-0.93 over 6 starts); a fixed 1e-7 did not converge on push-500, a fixed 1e-6 not on
+#: push-550 or a 75 kg push-500.  Adapted, all of them and the five built-ins converge directly.
+HESSIAN_DAMPING = (1e-6, 1e-4)
+DAMPING_CUT = 0.1
+DAMPING_GOOD = 3
 #: A solution is feasible when every family's violation is at most this [its unit].
 FEASIBILITY = {"zmp_support": 1e-4, "normal_force": 1.0, "friction": 1.0, "stance_height": 1e-4, "no_slip": 1e-3,
                "clearance": 1e-4, "boundary": 1e-4, "total_time": 1e-6, "bounds": 1e-9}
@@ -188,8 +195,15 @@ class _Tracker:
 
 
 def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iterations: int = 500,
-          tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None) -> SolveResult:
+          tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None,
+          strict: bool = False) -> SolveResult:
     """Minimize the problem's cost subject to its constraints from x0.
+
+    The IPOPT backend may stop at its "acceptable" level (``ACCEPTABLE``: a
+    few iterates in a row near-optimal and feasible, the cost no longer
+    moving) before the ``tolerance``.  Where that stop falls depends on the
+    path the iterates took; ``strict`` makes it much tighter
+    (``ACCEPTABLE_STRICT``), for a solve whose end point starts another.
 
     A SIGINT during the solve stops it cleanly: the result then has status
     ``interrupted`` and the best point found so far.
@@ -205,7 +219,8 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": _ipopt}[backend]
     previous = _catch_sigint(tracker)
     try:
-        x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker)
+        extra = {"strict": strict} if backend == "ipopt" else {}
+        x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker, **extra)
         tracker.visit(np.clip(x, lo, hi), iterations)
     except KeyboardInterrupt:
         tracker.interrupted = True
@@ -367,7 +382,36 @@ def _hessian_structure(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return rows[keep], cols[keep]
 
 
-def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
+class _Damping:
+    """The adapted Hessian damping of one IPOPT solve (see ``HESSIAN_DAMPING``)."""
+
+    def __init__(self) -> None:
+        self.floor, self.cap = HESSIAN_DAMPING
+        self.value, self.full_steps = self.floor, 0
+
+    def update(self, alpha_primal: float) -> None:
+        """After an iteration whose primal step length was ``alpha_primal`` (1 = the full step)."""
+        if alpha_primal < DAMPING_CUT:
+            self.value, self.full_steps = min(10.0 * self.value, self.cap), 0
+        elif alpha_primal >= 1.0 - 1e-9:
+            self.full_steps += 1
+            if self.full_steps >= DAMPING_GOOD:
+                self.value, self.full_steps = max(0.1 * self.value, self.floor), 0
+        else:
+            self.full_steps = 0
+
+
+#: IPOPT's "acceptable" termination, and the strict one of ``solve(strict=True)``.  The kinematic phase
+#: stopped at the loose level ended where its path happened to be, and the full phase started there reached
+#: one of two local optima of push-500 depending on the rounding (costs 0.842 and 0.883 over 7 starts);
+#: stopped at the strict level, all starts reach the same point (spread 1e-9).  Without any acceptable
+#: stop the same held, but a hopeless template ran to the iteration limit (push-5000: 500 iterations).
+ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_viol_tol": 5e-3,
+              "acceptable_obj_change_tol": 1e-3}
+ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
+
+
+def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False):
     try:
         import cyipopt
     except ImportError:
@@ -386,7 +430,7 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
     count = [0]
     tril = _hessian_structure(problem)
-    damping = HESSIAN_DAMPING
+    damping = _Damping()
 
     class _NLP:
         @tracker.guard
@@ -414,12 +458,14 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
 
         def hessian(self, x, lagrange, obj_factor):
             H = nlp.f_scale * problem.cost_hessian(x)
-            H[np.diag_indices_from(H)] += damping * np.abs(np.diag(H)).max()
+            H[np.diag_indices_from(H)] += damping.value * np.abs(np.diag(H)).max()
             return obj_factor * H[tril]
 
         def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                          regularization_size, alpha_du, alpha_pr, ls_trials):
             count[0] = iter_count
+            if iter_count > 0:
+                damping.update(alpha_pr)
             if problem.last_x is not None and iter_count > 0:
                 tracker.visit(problem.last_x, iter_count)
             return not tracker.stop
@@ -428,11 +474,11 @@ def _ipopt(nlp: _Scaled, x0, lo, hi, max_iterations, tolerance, tracker):
     solver = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=_NLP(),
                              lb=np.where(np.isfinite(lo), lo, -big), ub=np.where(np.isfinite(hi), hi, big),
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
-    for key, value in (("hessian_approximation", "exact"), ("print_level", 0),
-                       ("max_iter", int(max_iterations)), ("tol", float(tolerance)),
-                       ("constr_viol_tol", 5e-3), ("acceptable_tol", 5e-2), ("acceptable_iter", 5),
-                       ("acceptable_constr_viol_tol", 5e-3), ("acceptable_obj_change_tol", 1e-3),
-                       ("mu_strategy", "adaptive"), ("bound_relax_factor", 0.0), ("sb", "yes")):
+    options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
+               "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
+               "bound_relax_factor": 0.0, "sb": "yes"}
+    options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
+    for key, value in options.items():
         solver.add_option(key, value)
     x, info = solver.solve(np.asarray(x0, float))
     status = info["status"]
