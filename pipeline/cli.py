@@ -211,6 +211,8 @@ def _print_violation_report(summary: dict, stream) -> None:
     print(f"not converged ({summary['status']}): {summary['message']}", file=stream)
     for cause in summary.get("diagnosis", []):
         print(f"likely cause: {cause}", file=stream)
+    for limit in summary.get("binding", []):
+        print(f"at a limit: {limit}", file=stream)
     for label, key in (("initial guess", "initial_violations_by_stage"), ("final iterate", "violations_by_stage")):
         print(f"{label}: largest violation per stage (beyond tolerance)", file=stream)
         print(violation_table(summary[key], names, FEASIBILITY, units), file=stream)

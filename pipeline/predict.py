@@ -12,6 +12,7 @@ from pipeline.formulation import Options, Problem
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.scenario import Scenario
 from pipeline.solve import IterationRecord, SolveResult, solve
+from pipeline.statics import StaticBalance, static_balance
 
 
 @dataclass
@@ -28,6 +29,8 @@ class Prediction:
     backend: str
     gradient_checks: list
     phases: list
+    strategy: dict
+    statics: StaticBalance | None = None
 
 
 def options_for(scenario: Scenario) -> Options:
@@ -67,50 +70,166 @@ def check_gradients(problem: Problem, x: np.ndarray, columns: int = 40, seed: in
 
 
 KINEMATIC_FAMILIES = ("stance_height", "no_slip")
+#: Iteration cap of the kinematic phase: it converges in 40-130 iterations when the scenario is sound; past
+#: that (an extreme posture reference oscillating about feasibility) the full phase starts from its best point.
+KINEMATIC_MAX_ITERATIONS = 200
+#: Load continuation (``predict``): first step, smallest step, and the most steps tried.
+CONTINUATION_FIRST_STEP = 0.5
+CONTINUATION_MIN_STEP = 1.0 / 16.0
+CONTINUATION_MAX_STEPS = 10
+
+
+def static_check(scenario: Scenario, problem: Problem) -> StaticBalance | None:
+    """Static balance of the scenario with its planning margins (``pipeline.statics``).
+
+    None for a pattern without single support (the statics are those of a
+    flat foot alone).
+    """
+    if not any(st.support == "SS" for st in problem.stages):
+        return None
+    o = problem.options
+    return static_balance(problem.body, scenario.slope, scenario.loads, scenario.friction, o.zmp_margin,
+                          o.friction_use, o.min_normal_force, reach=True)
+
+
+def scaled_scenario(scenario: Scenario, factor: float) -> Scenario:
+    """The scenario with its applied loads and its slope multiplied by ``factor`` (0 = level, unloaded)."""
+    from pipeline.zmp import AppliedLoad
+
+    loads = tuple(AppliedLoad(ld.point, (factor * ld.force[0], factor * ld.force[1]), factor * ld.moment)
+                  for ld in scenario.loads)
+    return replace(scenario, loads=loads, slope=factor * scenario.slope)
+
+
+def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
+            offset: int = 0) -> tuple[SolveResult, list]:
+    """Phase 1 (kinematic) then phase 2 (full) from x0; the result's counts cover both phases."""
+    kinematic = Problem(problem.scenario, problem.body, replace(problem.options, stability_weight=0.0),
+                        reference=problem.reference, families=KINEMATIC_FAMILIES)
+    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT)
+    first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
+                  tolerance=tolerance, log=_shifted(log, offset), strict=True)
+    phases = [_phase("kinematic", first)]
+    if first.status.value in ("interrupted", "infeasible"):
+        # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
+        return first, phases
+    result = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
+                   log=_shifted(log, offset + first.iterations))
+    phases.append(_phase("full", result))
+    return replace(result, iterations=first.iterations + result.iterations,
+                   evaluations=first.evaluations + result.evaluations), phases
+
+
+def _shifted(log, offset: int):
+    """The progress log with iteration numbers continued from ``offset``."""
+    if log is None:
+        return None
+    return lambda rec: log(replace(rec, iteration=rec.iteration + offset))
+
+
+def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations: int, tolerance: float, log,
+                  offset: int) -> tuple[SolveResult, list, float]:
+    """Solve with the loads and slope scaled from 0 up to 1, each step started from the last one solved.
+
+    The unloaded problem is solved first from its own generic initial guess
+    (a level walk with the same steps and ends); then the factor grows by
+    ``CONTINUATION_FIRST_STEP``, and after every failure the step is halved
+    (down to ``CONTINUATION_MIN_STEP``), after every success it grows by half
+    again.  Every later step solves the full problem with the scaled loads and
+    slope and the scenario's own posture reference (the unloaded one has its
+    own).  Returns the last result, the phase records and the largest factor
+    solved (0 when even the unloaded problem failed).
+    """
+    phases: list = []
+    unloaded, x0, _ = build_problem(scaled_scenario(scenario, 0.0))
+    result, parts = _direct(unloaded, x0, backend, iterations, tolerance, log, offset)
+    phases += [dict(p, phase=f"continuation 0: {p['phase']}") for p in parts]
+    if not result.converged:
+        return result, phases, 0.0
+    solved, x, step = 0.0, result.x, CONTINUATION_FIRST_STEP
+    offset += result.iterations
+    last = result
+    for _ in range(CONTINUATION_MAX_STEPS):
+        step = min(step, 1.0 - solved)
+        factor = solved + step
+        target = problem if factor == 1.0 else Problem(scaled_scenario(scenario, factor), problem.body,
+                                                       problem.options, reference=problem.reference)
+        res = solve(target, x, backend=backend, max_iterations=iterations, tolerance=tolerance,
+                    log=_shifted(log, offset))
+        offset += res.iterations
+        phases.append(_phase(f"continuation {factor:.4g}", res))
+        if res.status.value == "interrupted":
+            return res, phases, solved
+        if res.converged:
+            solved, x, last = factor, res.x, res
+            if solved == 1.0:
+                break
+            step *= 1.5
+        else:
+            last = res if factor == 1.0 else last
+            step *= 0.5
+            if step < CONTINUATION_MIN_STEP:
+                break
+    return last, phases, solved
 
 
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
-            log=None, gradient_check: bool = False) -> Prediction:
-    """Optimize the motion of a scenario from its generic initial guess, by continuation.
+            log=None, gradient_check: bool = False, perturbation: tuple[float, int] | None = None) -> Prediction:
+    """Optimize the motion of a scenario from its generic initial guess.
 
-    Phase 1 (``kinematic``): the stance, no-slip, boundary and total-time
-    constraints with the regularization terms only (no stability cost, no
-    ZMP, friction or clearance constraints); it turns the template into a
-    kinematically feasible, smooth motion.  Phase 2 (``full``): the whole
-    problem from there.  (With the clearance in phase 1, push-250 took 327
-    phase-1 iterations instead of 32.)
-    ``max_iterations`` applies to each phase.
+    Strategy ``direct``: phase 1 (``kinematic``) solves the stance, no-slip,
+    boundary and total-time constraints with the regularization terms only
+    (no stability cost, no ZMP, friction or clearance constraints), turning
+    the template into a kinematically feasible, smooth motion; phase 2
+    (``full``) solves the whole problem from there.  (With the clearance in
+    phase 1, push-250 took 327 phase-1 iterations instead of 32.)  When the
+    direct solve does not converge, the static balance of the scenario is
+    checked (``pipeline.statics``): when no standing posture can carry the
+    loads and slope, the solve ends there (status ``infeasible``, the
+    reasons in ``statics``); otherwise, when the scenario has loads or a
+    slope, strategy ``load-continuation`` (``_continuation``) solves it
+    again with the loads and slope scaled up from zero, and its answer is
+    taken when it reaches the whole load.  ``max_iterations`` applies to
+    each solve; the continuation takes at most ``CONTINUATION_MAX_STEPS``
+    steps, so the verdict does not depend on the machine's speed.
+
+    ``perturbation = (relative, seed)`` multiplies the initial guess by
+    ``1 + relative * N(0, 1)`` noise (tests of robustness to rounding).
     """
     start = time.perf_counter()
     backend = backend or scenario.optimizer["backend"]
     iterations = max_iterations or scenario.optimizer["max_iterations"]
     tolerance = scenario.optimizer["tolerance"]
     problem, x0, template = build_problem(scenario)
+    if perturbation is not None:
+        relative, seed = perturbation
+        x0 = x0 * (1.0 + relative * np.random.default_rng(seed).standard_normal(x0.shape))
+        x0 = np.clip(x0, *problem.bounds())
     initial_violations = problem.violations(x0)
     checks = check_gradients(problem, x0) if gradient_check else []
-    kinematic = Problem(scenario, problem.body, replace(problem.options, stability_weight=0.0),
-                        reference=problem.reference, families=KINEMATIC_FAMILIES)
-    phases = []
-    first = solve(kinematic, x0, backend=backend, max_iterations=iterations, tolerance=tolerance, log=log)
-    phases.append(_phase("kinematic", first))
-    x_start = first.x
-    if first.status.value in ("interrupted", "infeasible"):
-        # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
-        result = first
-    else:
-        offset = first.iterations
-
-        def log2(rec):
-            if log is not None:
-                log(replace(rec, iteration=rec.iteration + offset))
-
-        result = solve(problem, x_start, backend=backend, max_iterations=iterations, tolerance=tolerance,
-                       log=log2)
-        phases.append(_phase("full", result))
-        result = replace(result, iterations=first.iterations + result.iterations,
-                         evaluations=first.evaluations + result.evaluations)
+    result, phases = _direct(problem, x0, backend, iterations, tolerance, log)
+    strategy = {"name": "direct", "load_factor_solved": 1.0 if result.converged else None}
+    statics = None
+    if not result.converged and result.status.value not in ("interrupted", "failed"):
+        statics = static_check(scenario, problem)
+        loaded = bool(scenario.loads) or scenario.slope != 0.0
+        if loaded and (statics is None or statics.feasible):
+            cont, steps, solved = _continuation(scenario, problem, backend, iterations, tolerance, log,
+                                                result.iterations)
+            phases += steps
+            iterations_all = result.iterations + sum(p["iterations"] for p in steps)
+            evaluations_all = result.evaluations + sum(p["evaluations"] for p in steps)
+            if (cont.converged and solved == 1.0) or cont.status.value == "interrupted":
+                result = cont
+                strategy = {"name": "load-continuation", "load_factor_solved": solved}
+            else:
+                reached = (f"the load continuation solved up to {solved:.3g} of the loads and slope" if solved > 0
+                           else "the load continuation did not solve even the unloaded problem")
+                result = replace(result, message=f"{result.message}; {reached}")
+                strategy = {"name": "direct, then load-continuation", "load_factor_solved": solved}
+            result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
-                      time.perf_counter() - start, backend, checks, phases)
+                      time.perf_counter() - start, backend, checks, phases, strategy, statics)
 
 
 def _phase(name: str, res: SolveResult) -> dict:

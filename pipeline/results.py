@@ -151,22 +151,69 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
             "stance_height_max_m": float(height), "stance_slip_max_mps": float(slip), "grid_step_s": step}
 
 
-def diagnosis(problem) -> list[str]:
+def diagnosis(problem, statics=None) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
 
-    Over a motion the ground must, on average, carry the loads and gravity: the
-    static reaction (``ZMPModel.static_reaction``) must press on the ground and
-    stay inside the friction cone, or the body has to be thrown about.
+    With ``statics`` (``pipeline.statics.StaticBalance``), its reasons: no
+    standing posture within the joint ranges keeps the static ZMP on the
+    foot, or the static ground reaction needs more friction or normal force
+    than the plan may use; when those hold, how far standing leaves the ZMP
+    short of the heel or toe where the pattern hands the support over (the
+    acceleration the gait must make up at every hand-over).  Without (a pattern with no single support), the
+    posture-free part only: over a motion the ground must, on average, carry
+    the loads and gravity, so the static reaction must press on the ground
+    and stay inside the friction cone, or the body has to be thrown about.
     """
+    if statics is not None:
+        return statics.reasons() or statics.gait_notes()
     out = []
     ft, fn = problem.zmp_model.static_reaction(problem.body.mass)
     mu = problem.options.friction_use * problem.scenario.friction
-    weight = problem.body.mass * float(np.linalg.norm(problem.zmp_model.gravity))
+    weight = problem.weight
     if fn <= 0:
         out.append(f"the loads lift the body: the static normal reaction is {fn:.0f} N (body weight {weight:.0f} N)")
     elif abs(ft) > mu * fn:
         out.append(f"the loads and the slope need |F_t|/F_n = {abs(ft) / fn:.2f} of the ground at rest "
                    f"(F_t {ft:.0f} N, F_n {fn:.0f} N); the friction allows {mu:.2f}")
+    return out
+
+
+def binding_limits(problem, x: np.ndarray) -> list[str]:
+    """The scenario's limits a (non-converged) motion presses against, one sentence each.
+
+    Stage durations at their bounds, and the share of the instants at which
+    the friction (``friction_use``), the normal force (``min_normal_force``)
+    or the ZMP margin (``zmp_margin``) is used to within 1 %: what a user may
+    relax when the statics allow the loads but no motion was found.
+    """
+    out = []
+    _, durations = problem.layout.split(x)
+    bounds = problem.scenario.duration_bounds
+    for kind, side, index in (("SS", "shortest", 0), ("SS", "longest", 1), ("DS", "shortest", 0),
+                              ("DS", "longest", 1)):
+        limit = bounds[kind][index]
+        at = [j for j, st in enumerate(problem.stages) if st.support == kind and abs(durations[j] - limit) < 1e-3]
+        if at:
+            out.append(f"{kind} stages {', '.join(str(j) for j in at)} last the {side} the scenario allows "
+                       f"({limit:g} s)")
+    ev = problem.evaluate(x)
+    z = ev.zmp
+    instants = ~problem.samples.repeat
+    mu = problem.options.friction_use * problem.scenario.friction
+    shares = {
+        f"friction at or beyond its cap ({problem.options.friction_use:g} of the ground's)":
+            np.abs(z.tangential) >= 0.99 * mu * z.normal,
+        f"normal force at or below its floor ({problem.options.min_normal_force:g} body weights)":
+            z.normal <= 1.01 * problem.options.min_normal_force * problem.weight,
+    }
+    lo_x, _, hi_x, _ = problem.support_bounds(ev)
+    margin = problem.options.zmp_margin
+    shares[f"ZMP within 1 mm of its margin or beyond ({100 * margin:g} cm inside the support)"] = \
+        np.minimum(z.x - lo_x, hi_x - z.x) <= margin + 1e-3
+    for label, mask in shares.items():
+        share = float(np.mean(mask[instants]))
+        if share > 0.0:
+            out.append(f"{label} at {100 * share:.0f} % of the instants")
     return out
 
 
@@ -202,6 +249,8 @@ def write_results(prediction, out_dir) -> dict:
     _, durations0 = problem.layout.split(prediction.x0)
     cost_terms = {term.name: float(term.evaluate(ev).value[0]) for _, term in problem.costs}
     tau = plan_torques(problem, ev).actuated(problem.body)           # trajectory.csv and result.json
+    causes = [] if res.converged else diagnosis(problem, prediction.statics)
+    diagnosed = bool(causes)
     summary = {
         "status": res.status.value,
         "converged": res.converged,
@@ -219,6 +268,7 @@ def write_results(prediction, out_dir) -> dict:
         "solve_time_s": res.wall_time_s,
         "backend": prediction.backend,
         "phases": prediction.phases,
+        "strategy": prediction.strategy,
         "stage_names": [st.kind for st in problem.stages],
         "stage_durations_s": durations.tolist(),
         "initial_stage_durations_s": durations0.tolist(),
@@ -227,7 +277,9 @@ def write_results(prediction, out_dir) -> dict:
         "peak_torque_Nm": peak_torques(problem.body, tau),
         "samples_per_stage_used": int(problem.samples.per_stage),
         "between_samples": between_samples(problem, ev),
-        "diagnosis": [] if res.converged else diagnosis(problem),
+        "diagnosis": causes,
+        "statics": None if prediction.statics is None else prediction.statics.as_dict(),
+        "binding": [] if res.converged or diagnosed else binding_limits(problem, res.x),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
         "formulation": asdict(problem.options),
         "scenario": scenario_dict(prediction.scenario),

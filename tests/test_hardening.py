@@ -28,8 +28,8 @@ def _write(tmp_path, name, **changes):
 
 
 @pytest.mark.parametrize("name,changes,cause", [
-    ("push-5000", {"loads": [{"point": "shoulder", "force": [-5000.0, 0.0]}]}, "friction allows"),
-    ("slope-1.1", {"ground.slope": 1.1}, "friction allows"),
+    ("push-5000", {"loads": [{"point": "shoulder", "force": [-5000.0, 0.0]}]}, "need friction |F_t|/F_n = 6.37"),
+    ("slope-1.1", {"ground.slope": 1.1}, "need friction |F_t|/F_n = 1.96"),
     ("stride-6", {"boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                                {"point": "l_toe", "at": "end", "x": 6.0}]}, None),
 ])

@@ -1,0 +1,100 @@
+"""Convergence that does not hinge on rounding, and across the load range (issue 10).
+
+A relative perturbation of 1e-9 of the generic initial guess imitates another
+CPU's or BLAS kernel's rounding: every perturbed solve must converge, to the
+same motion (the cost within 0.5 %, which a different rounding path of a
+correct solve meets: the measured spread over 6 starts is below 1e-4).
+Heavy pushes near push-500, and a push past the static limit, end as the
+statics say they must.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from pipeline.predict import predict
+from pipeline.scenario import load_scenario
+from pipeline.zmp import AppliedLoad
+from tests.optimized import optimized
+
+pytestmark = pytest.mark.slow
+
+SEEDS = range(5)
+
+
+@functools.cache
+def perturbed(name: str, seed: int):
+    return predict(load_scenario(name), perturbation=(1e-9, seed))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", ["push-500", "climb-0.5", "walk"])
+def test_a_perturbed_start_converges_to_the_same_motion(name, seed):
+    pred = perturbed(name, seed)
+    assert pred.result.converged, f"{name} seed {seed}: {pred.result.status.value} {pred.result.message}"
+    reference = optimized(name)
+    assert pred.result.cost == pytest.approx(reference.result.cost, rel=5e-3)
+    d, d_ref = (p.problem.layout.split(p.result.x)[1] for p in (pred, reference))
+    np.testing.assert_allclose(d, d_ref, atol=0.01)
+
+
+def test_the_perturbation_changes_the_start():
+    """Negative control: the perturbed start is not the unperturbed one (else the test above proves nothing)."""
+    a, b = perturbed("walk", 0), optimized("walk")
+    assert not np.array_equal(a.x0, b.x0)
+    assert np.max(np.abs(a.x0 - b.x0) / np.maximum(np.abs(b.x0), 1e-12)) < 1e-8
+
+
+def _push_500(**changes):
+    scenario = load_scenario("push-500")
+    return replace(scenario, **changes)
+
+
+NEIGHBOURS = {
+    "total time 2.55 s": lambda: _push_500(name="push-500-t2.55", total_time=2.55),
+    "end target 2.1 m": lambda: _push_500(name="push-500-x2.1", boundary=(
+        load_scenario("push-500").boundary[0], replace(load_scenario("push-500").boundary[1], x=2.1))),
+    "75 kg body": lambda: _push_500(name="push-500-75kg", mass=75.0),
+    "550 N": lambda: _push_500(name="push-550", loads=(AppliedLoad("shoulder", (-550.0, 0.0)),)),
+}
+#: Neighbours that converge but whose replay does not pass yet: the push is 0.68 and 0.70 body weights, standing
+#: leaves the ZMP 8-11 cm short of the toe where the pattern hands the support over (pipeline.statics reach), and
+#: the plan that makes up the gap by decelerating at every toe-off slips 3 cm and is tracked to 0.10-0.12 rad only.
+REPLAY_FAILS = {"75 kg body", "550 N"}
+
+
+@pytest.mark.parametrize("label", sorted(NEIGHBOURS))
+def test_push_500s_neighbours_converge_and_validate(label, tmp_path, request):
+    from pipeline.results import write_results
+    from validate.compare import validate_plan
+    from validate.plan import load_plan
+
+    scenario = NEIGHBOURS[label]()
+    pred = predict(scenario)
+    assert pred.result.converged, f"{label}: {pred.result.status.value} {pred.result.message}"
+    write_results(pred, tmp_path / "run")
+    if label in REPLAY_FAILS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="converges; the replay slips (issue 10 note)"))
+    validation = validate_plan(load_plan(tmp_path / "run"))
+    assert validation.passed, f"{label}: {validation.failed()}"
+
+
+def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
+    """700 N at the shoulder: statics allow about 690 N; the solve stops, names the reason, writes its files."""
+    import json
+
+    from pipeline.results import write_results
+
+    scenario = _push_500(name="push-700", loads=(AppliedLoad("shoulder", (-700.0, 0.0)),))
+    pred = predict(scenario)
+    assert pred.result.status.value == "infeasible"
+    assert pred.statics is not None and not pred.statics.feasible
+    doc = write_results(pred, tmp_path / "run")
+    assert any("no standing posture" in cause and "behind the heel" in cause and "l_ankle 30 deg" in cause
+               for cause in doc["diagnosis"]), doc["diagnosis"]
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["statics"]["feasible"] is False
+    assert pred.strategy["name"] == "direct"              # statics say no: no continuation is tried

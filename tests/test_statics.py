@@ -1,0 +1,113 @@
+"""Static limits of a scenario (pipeline.statics): closed-form cases, independent recomputation, controls."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from pipeline.body import load_body
+from pipeline.kinematics import Kinematics
+from pipeline.predict import options_for
+from pipeline.scenario import load_scenario
+from pipeline.statics import load_limit, scenario_balance, slope_limit, static_balance
+from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
+
+
+def test_unloaded_body_balances_with_the_zmp_mid_foot():
+    """No load: the best posture puts the static ZMP in the middle of the margin-reduced foot."""
+    sc = load_scenario("walk")
+    o = options_for(sc)
+    b = scenario_balance(sc)
+    body = sc.body()
+    foot = float(body.local_point("l_toe")[0] - body.local_point("l_heel")[0])
+    assert b.feasible and b.zmp_margin_m == pytest.approx(0.5 * foot - o.zmp_margin, abs=1e-6)
+    assert b.friction_needed == pytest.approx(0.0, abs=1e-12) and b.normal_force_bw == pytest.approx(1.0)
+
+
+def test_the_best_posture_is_what_it_claims():
+    """Recompute the posture's static ZMP and foot placement with the kinematics and ZMP models themselves."""
+    sc = replace(load_scenario("push-500"), loads=(AppliedLoad("shoulder", (-650.0, 0.0)),))
+    b = scenario_balance(sc)
+    body = sc.body()
+    q = b.posture
+    assert np.all(q >= body.lower - 1e-9) and np.all(q <= body.upper + 1e-9)
+    kin = Kinematics(body)
+    pos = kin.evaluate(q[None]).pos[0]
+    heel, toe = pos[kin.index["l_heel"]], pos[kin.index["l_toe"]]
+    assert np.allclose(heel, 0.0, atol=1e-6) and abs(toe[1]) < 1e-6                  # flat stance foot at 0
+    assert pos[kin.index["r_heel"], 1] >= -1e-6 and pos[kin.index["r_toe"], 1] >= -1e-6
+    zero = np.zeros((1, len(q)))
+    x = ZMPModel(kin, gravity_vector(0.0), sc.loads).evaluate(q[None], zero, zero).x[0]
+    m = options_for(sc).zmp_margin
+    assert min(x - m, toe[0] - m - x) == pytest.approx(b.zmp_margin_m, abs=1e-9)
+
+
+def test_the_push_limit_separates_feasible_from_infeasible():
+    sc = load_scenario("push-250")
+    factor, at_limit = load_limit(sc)
+    limit = factor * 250.0
+    assert 600.0 < limit < 706.0          # below the friction limit 0.9 * 785 N = 706 N
+    assert at_limit.feasible and abs(at_limit.zmp_margin_m) < 5e-3
+    above = scenario_balance(replace(sc, loads=(AppliedLoad("shoulder", (-(limit + 10.0), 0.0)),)))
+    assert not above.feasible and above.zmp_margin_m < 0 and above.friction_needed < above.friction_available
+
+
+def test_less_ankle_range_lowers_the_push_limit():
+    """Control: the limit comes from the joint ranges; with the dorsiflexion halved it is lower."""
+    body = load_body()
+    stiff = replace(body, upper=body.upper.copy())
+    for side in "rl":
+        stiff.upper[body.coordinate_index(f"{side}_ankle")] *= 0.5
+
+    def margin(b, force):
+        return static_balance(b, 0.0, [AppliedLoad("shoulder", (-force, 0.0))], 1.0, 0.02, 0.9, 0.3).zmp_margin_m
+
+    assert margin(stiff, 600.0) < margin(body, 600.0) - 0.02
+
+
+def test_the_slope_limit_is_the_friction_limit_when_friction_binds():
+    """Standing on a slope needs friction tan(slope); with friction_use 0.9 of 1.0: atan(0.9) = 0.733 rad."""
+    sc = load_scenario("climb-0.5")
+    up, b_up = slope_limit(sc, direction=+1.0)
+    down, _ = slope_limit(sc, direction=-1.0)
+    assert up == pytest.approx(np.arctan(0.9), abs=2e-3) and down == pytest.approx(-np.arctan(0.9), abs=2e-3)
+    assert b_up.friction_needed == pytest.approx(np.tan(up), rel=1e-9)
+
+
+def test_a_load_that_lifts_the_body_is_refused_by_the_normal_force():
+    sc = replace(load_scenario("walk"), loads=(AppliedLoad("shoulder", (0.0, 650.0)),))
+    b = scenario_balance(sc)
+    assert not b.feasible and b.normal_force_bw < 0.3
+    assert any("body weights on the ground" in r for r in b.reasons())
+
+
+def _reach(force: float):
+    sc = replace(load_scenario("push-250"), loads=(AppliedLoad("shoulder", (-force, 0.0)),))
+    o = options_for(sc)
+    return static_balance(sc.body(), 0.0, sc.loads, sc.friction, o.zmp_margin, o.friction_use, o.min_normal_force,
+                          reach=True)
+
+
+def test_unloaded_standing_reaches_the_whole_foot():
+    """No load: leaning forward or back moves the static ZMP past either end of the foot; no gait note."""
+    b = _reach(0.0)
+    rear, fore = b.zmp_reach_m
+    assert rear < 0.0 and fore > b.foot_length_m and b.reach_gaps() == (0.0, 0.0) and b.gait_notes() == []
+
+
+def test_a_heavy_push_leaves_the_zmp_short_of_the_toe_and_says_by_how_much():
+    """600 N backward: the foremost static ZMP falls short of the toe; the note gives the gap and g*gap/h.
+
+    Control: the reach shrinks as the push grows, and the best (mid-foot) posture's ZMP lies within it.
+    """
+    light, heavy = _reach(400.0), _reach(600.0)
+    assert heavy.zmp_reach_m[1] < light.zmp_reach_m[1] - 0.1
+    assert heavy.zmp_reach_m[0] - 1e-6 <= heavy.zmp_margin_m + 0.02 <= heavy.zmp_reach_m[1] + 1e-6
+    heel_gap, toe_gap = heavy.reach_gaps()
+    assert heel_gap == 0.0 and toe_gap == pytest.approx(heavy.foot_length_m - heavy.zmp_reach_m[1])
+    assert 0.05 < toe_gap < 0.25
+    (note,) = heavy.gait_notes()
+    assert f"{100 * toe_gap:.1f} cm short" in note and "slow down" in note and "toe" in note
+    assert f"{9.81 * toe_gap / heavy.com_height_m:.1f} m/s^2" in note
