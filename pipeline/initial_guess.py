@@ -48,6 +48,10 @@ ELBOW_FLEXION = 0.3            # rad
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
 HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length
                                # ahead of a stance ankle; the trunk leans further on its own
+TRUNK_LEAN_RATIO = 1.25        # the trunk leans this many times the legs' incline (whole-body lean)
+LEGS_INCLINE_CAP = 0.9         # the legs incline at most this fraction of the ankle's dorsiflexion
+                               # limit from the ground normal (a flat stance foot); beyond, the trunk
+                               # leans further on its own
 FIT_SAMPLES_PER_SPAN = 12
 HANDS = ("r_hand", "l_hand")
 
@@ -248,10 +252,23 @@ class Template:
             heights.append(ankle[1] + np.sqrt(reach ** 2 - dx ** 2))
         return float(min(heights))
 
+    def legs_incline(self) -> float:
+        """Incline of the stance legs from the ground normal [rad], forward positive, for the lean.
+
+        The whole body leans, the trunk ``TRUNK_LEAN_RATIO`` times as much as
+        the legs; a flat stance foot lets the legs incline only as far as the
+        ankle dorsiflects (``LEGS_INCLINE_CAP`` of its limit), the trunk then
+        leans further on its own.
+        """
+        body = self.body
+        dorsiflexion = min(body.upper[body.coordinate_index(f"{side}_ankle")] for side in "rl")
+        cap = LEGS_INCLINE_CAP * dorsiflexion if np.isfinite(dorsiflexion) else np.inf
+        return float(min(self.lean / TRUNK_LEAN_RATIO, cap))
+
     def _lean_offset(self) -> float:
         """How far the lean puts the hip ahead of the walking line [m] (capped, see HIP_AHEAD_MAX)."""
         cap = max(0.0, HIP_AHEAD_MAX * self.leg - 0.5 * abs(self.step))
-        return float(np.clip(self.leg * np.sin(self.lean), -cap, cap))
+        return float(np.clip(self.leg * np.sin(self.legs_incline()), -cap, cap))
 
     def _pelvis_x(self, t: float) -> float:
         if self._path is None:

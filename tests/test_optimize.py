@@ -97,18 +97,28 @@ def test_stage_durations_are_optimized(name):
     assert np.max(np.abs(d - d0)) > 0.01
 
 
+#: Golden tolerances that a correct solve on another machine (another rounding path) meets: over 1e-9
+#: perturbations of the start the built-ins' costs spread by at most ~2e-4 (relative), their stage
+#: durations by 1 ms and their step lengths by 3 mm (tests/test_robustness.py; README, Robustness).
+GOLDEN_COST_REL, GOLDEN_DURATION_S, GOLDEN_STEP_M = 0.01, 0.01, 0.01
+
+
 @pytest.mark.parametrize("name", BUILTIN)
 def test_matches_the_golden_summary(name):
-    """Regenerate with ``python scripts/update_golden.py`` after an intended change."""
+    """Regenerate with ``python scripts/update_golden.py`` after an intended change.
+
+    Byte-identical results are a same-machine property (test_cli_optimize); across machines the
+    summaries agree within ``GOLDEN_*``.
+    """
     golden = json.loads((GOLDEN / f"{name}.json").read_text())
     pred = optimized(name)
     problem = pred.problem
     _, durations = problem.layout.split(pred.result.x)
     assert pred.result.status.value == golden["status"]
-    assert pred.result.cost == pytest.approx(golden["cost"], rel=0.05, abs=1e-3)
-    np.testing.assert_allclose(durations, golden["stage_durations_s"], atol=0.03)
+    assert pred.result.cost == pytest.approx(golden["cost"], rel=GOLDEN_COST_REL)
+    np.testing.assert_allclose(durations, golden["stage_durations_s"], atol=GOLDEN_DURATION_S)
     np.testing.assert_allclose(step_lengths(problem, problem.evaluate(pred.result.x)),
-                               golden["step_lengths_m"], atol=0.03)
+                               golden["step_lengths_m"], atol=GOLDEN_STEP_M)
 
 
 @pytest.mark.parametrize("name", BUILTIN)

@@ -192,7 +192,9 @@ def test_a_replay_that_cannot_follow_its_plan_stops_and_fails(push_dir, tmp_path
     _rewrite_solution(run, control_points=ctrl)
     validation = validate_plan(load_plan(run))
     assert validation.replay.diverged_at_s is not None
-    assert "replay_completed" in validation.failed() and "cop_zmp_rms_m" in validation.failed()
+    failed = validation.failed()
+    assert "replay_completed" in failed and "tracking_max_err_rad" in failed
+    assert any(name.startswith("cop_zmp_rms") for name in failed), failed
     assert len(validation.replay.t) < len(np.arange(0, load_plan(run).total_time, 2.5e-4))
 
 
