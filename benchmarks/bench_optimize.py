@@ -110,7 +110,7 @@ def main() -> None:
                     elapsed, pred = run(name, backend, form, cap)
                     times.append(elapsed)
                 res = pred.result
-                viol = scaled_violation(res.violations)
+                viol = scaled_violation(res.violations, pred.problem.tolerances())
                 print(f"{name:<11} {backend:<12} {form:<10} {statistics.median(times):7.2f} {res.iterations:6d} "
                       f"{res.evaluations:6d} {res.status.value:<16} {viol:9.2e}", flush=True)
                 if backend == "ipopt" and form == "per-sample":

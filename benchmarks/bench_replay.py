@@ -21,8 +21,8 @@ from dataclasses import replace
 import mujoco
 
 from pipeline.predict import predict
-from pipeline.results import write_results
 from pipeline.scenario import BoundaryCondition, load_scenario
+from validate.mjcf import write_run
 from validate.plan import load_plan
 from validate.replay import replay
 
@@ -55,7 +55,7 @@ def main() -> None:
           f"{'replay/bare':>12}")
     for name in args.scenarios:
         with tempfile.TemporaryDirectory() as d:
-            write_results(predict(scenario(name)), d)
+            write_run(predict(scenario(name)), d)
             plan = load_plan(d)
             times = [replay(plan).wall_time_s for _ in range(args.repeats)]
             n = int(round(plan.total_time / plan.model.opt.timestep))

@@ -16,6 +16,9 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.schema import Reader, read_yaml
 
+#: Standard gravity [m/s^2].
+STANDARD_GRAVITY = 9.81
+
 #: The generalized coordinates of SPEC section 2, in order.
 COORDINATES = (
     "pelvis_x", "pelvis_y", "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle",
@@ -83,6 +86,11 @@ class Body:
     point_owner: dict[str, str]
     foot_points: dict[str, str]
     mujoco: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def weight(self) -> float:
+        """Body weight ``m g`` [N] (standard gravity; on a slope its magnitude is the same)."""
+        return self.mass * STANDARD_GRAVITY
 
     @property
     def point_names(self) -> tuple[str, ...]:

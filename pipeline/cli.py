@@ -57,8 +57,8 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from pipeline.predict import predict
-    from pipeline.results import write_results
     from pipeline.scenario import load_scenario
+    from validate.mjcf import write_run
 
     scenario = load_scenario(args.scenario)
     if args.max_iterations is not None and args.max_iterations < 1:
@@ -77,7 +77,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                          gradient_check=args.check_gradients)
     for check in prediction.gradient_checks:
         print(f"  gradient check {check}")
-    summary = write_results(prediction, out)
+    summary = write_run(prediction, out)
     if not quiet:
         _print_summary(summary, out)
     if not summary["converged"] and summary["status"] != "interrupted":
@@ -148,10 +148,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from pipeline.report import write_report
-    from validate.plan import load_plan
+    from pipeline.motion import load_motion
+    from validate.report.figures import write_report
 
-    written = write_report(load_plan(args.directory))
+    written = write_report(load_motion(args.directory))
     if not getattr(args, "quiet", False) or args.command == "report":
         print("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
@@ -159,7 +159,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from validate.plan import load_plan
-    from validate.render import render_video
+    from validate.report.render import render_video
 
     info = render_video(load_plan(args.directory), args.output, source=args.source, fps=args.fps,
                         width=args.width, height=args.height)
@@ -169,23 +169,23 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from pipeline.export import export
-    from validate.plan import load_plan
+    from pipeline.motion import load_motion
+    from validate.report.export import export
 
-    path = export(load_plan(args.directory), args.format, args.rate, args.output)
+    path = export(load_motion(args.directory), args.format, args.rate, args.output)
     print(f"wrote {path}")
     return EXIT_OK
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from validate.render import has_display
+    from validate.report.render import has_display
 
     if not has_display():
         print("gaitzmp: view: no display (DISPLAY and WAYLAND_DISPLAY are unset); use 'gaitzmp render' instead",
               file=sys.stderr)
         return EXIT_INPUT
     from validate.plan import load_plan
-    from validate.render import view
+    from validate.report.render import view
 
     view(load_plan(args.directory), args.speed)
     return EXIT_OK
@@ -205,7 +205,6 @@ def _print_summary(summary: dict, out: str) -> None:
 def _print_violation_report(summary: dict, stream) -> None:
     """What failed: the violated constraints by stage, for the initial guess and the final iterate."""
     from pipeline.results import violation_table
-    from pipeline.solve import FEASIBILITY
 
     names, units = summary["stage_names"], summary["units"]
     print(f"not converged ({summary['status']}): {summary['message']}", file=stream)
@@ -215,7 +214,7 @@ def _print_violation_report(summary: dict, stream) -> None:
         print(f"at a limit: {limit}", file=stream)
     for label, key in (("initial guess", "initial_violations_by_stage"), ("final iterate", "violations_by_stage")):
         print(f"{label}: largest violation per stage (beyond tolerance)", file=stream)
-        print(violation_table(summary[key], names, FEASIBILITY, units), file=stream)
+        print(violation_table(summary[key], names, summary["tolerances"], units), file=stream)
 
 
 def _check_range(option: str, value, bounds) -> None:
@@ -225,7 +224,7 @@ def _check_range(option: str, value, bounds) -> None:
 
 def _optimize_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``optimize`` (and ``run``)."""
-    from pipeline.solve import BACKENDS
+    from pipeline.scenario import BACKENDS
 
     p.add_argument("scenario", help="built-in scenario name or YAML file")
     p.add_argument("-o", "--output", help="output directory [runs/<name>]")

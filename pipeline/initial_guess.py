@@ -34,7 +34,7 @@ from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.scenario import Scenario
 from pipeline.stepping import FOOT_OF, footsteps, stages
-from pipeline.zmp import ZMPModel, gravity_vector
+from pipeline.zmp import ZMPModel
 
 #: Template parameters (documented in the README).
 LANDING_FOOT_ANGLE = 0.20      # toe up at heel strike [rad]
@@ -128,7 +128,7 @@ class Template:
         self.steps = footsteps(scenario.pattern)
         self.foot_len = float(self.geo.toe[0] - self.geo.heel[0])
         self.world_down = -scenario.slope           # angle of the plumb line in the ground frame
-        self.zmp_model = ZMPModel(self.kin, gravity_vector(scenario.slope), scenario.loads)
+        self.zmp_model = ZMPModel.on_slope(self.kin, scenario.slope, scenario.loads)
         self.leg = self.geo.thigh + self.geo.shank
         self.origin, self.step = 0.0, NOMINAL_STEP * body.height
         self.lean = 0.0

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from pipeline.derivcheck import JacobianCheck, check_jacobian
-from pipeline.formulation import Options, Problem
+from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.scenario import Scenario
 from pipeline.solve import IterationRecord, SolveResult, solve
@@ -35,8 +35,7 @@ class Prediction:
 
 def options_for(scenario: Scenario) -> Options:
     """Formulation options: the defaults of ``Options`` overridden by the scenario's ``formulation``."""
-    known = {f.name for f in fields(Options)}
-    return Options(**{k: v for k, v in scenario.formulation.items() if k in known})
+    return options_from(scenario.formulation)
 
 
 def build_problem(scenario: Scenario) -> tuple[Problem, np.ndarray, Template]:
@@ -77,6 +76,10 @@ KINEMATIC_MAX_ITERATIONS = 200
 CONTINUATION_FIRST_STEP = 0.5
 CONTINUATION_MIN_STEP = 1.0 / 16.0
 CONTINUATION_MAX_STEPS = 10
+#: Iterations the continuation may spend in all (after the unloaded solve): an iteration count, not a time, so
+#: the verdict does not depend on the machine's speed; with it a push past the dynamic limit ends in about
+#: 100 s here (push-650 took 1011 iterations, 155 s, without it).
+CONTINUATION_MAX_ITERATIONS = 450
 
 
 def static_check(scenario: Scenario, problem: Problem) -> StaticBalance | None:
@@ -135,9 +138,10 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     (a level walk with the same steps and ends); then the factor grows by
     ``CONTINUATION_FIRST_STEP``, and after every failure the step is halved
     (down to ``CONTINUATION_MIN_STEP``), after every success it grows by half
-    again.  Every later step solves the full problem with the scaled loads and
-    slope and the scenario's own posture reference (the unloaded one has its
-    own).  Returns the last result, the phase records and the largest factor
+    again, for at most ``CONTINUATION_MAX_STEPS`` steps and
+    ``CONTINUATION_MAX_ITERATIONS`` iterations.  Every later step solves the
+    full problem with the scaled loads and slope and the scenario's own
+    posture reference (the unloaded one has its own).  Returns the last result, the phase records and the largest factor
     solved (0 when even the unloaded problem failed).
     """
     phases: list = []
@@ -149,14 +153,18 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     solved, x, step = 0.0, result.x, CONTINUATION_FIRST_STEP
     offset += result.iterations
     last = result
+    budget = CONTINUATION_MAX_ITERATIONS
     for _ in range(CONTINUATION_MAX_STEPS):
+        if budget <= 0:
+            break
         step = min(step, 1.0 - solved)
         factor = solved + step
         target = problem if factor == 1.0 else Problem(scaled_scenario(scenario, factor), problem.body,
                                                        problem.options, reference=problem.reference)
-        res = solve(target, x, backend=backend, max_iterations=iterations, tolerance=tolerance,
+        res = solve(target, x, backend=backend, max_iterations=min(iterations, budget), tolerance=tolerance,
                     log=_shifted(log, offset))
         offset += res.iterations
+        budget -= res.iterations
         phases.append(_phase(f"continuation {factor:.4g}", res))
         if res.status.value == "interrupted":
             return res, phases, solved

@@ -5,42 +5,15 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import platform
-import tempfile
 from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
+from pipeline.atomic import atomic_write_bytes, atomic_write_text
 from pipeline.stepping import FOOT_OF, footsteps
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that a reader sees the old file or the whole new one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def atomic_write_text(path, text: str) -> None:
-    """Text (UTF-8) version of ``atomic_write_bytes``."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-
-
-RESULT_FILES = ("result.json", "trajectory.csv", "solution.npz", "model.xml")
 
 
 def versions() -> dict[str, str]:
@@ -120,17 +93,14 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
     reaction [body weights], largest |F_t| / F_n, largest |y| of a stance
     point [m], largest |x velocity| of a non-slipping stance point [m/s].
     """
-    from scipy.interpolate import BSpline
-
+    from pipeline.motion import Motion
     from pipeline.stepping import FOOT_POINTS
 
-    _, durations = problem.layout.split(ev.x)
-    edges = np.concatenate([[0.0], np.cumsum(durations)])
-    t = np.linspace(0.0, edges[-1], max(2, int(round(edges[-1] / step)) + 1))
-    spline = BSpline(ev.knots, ev.ctrl, 3)
-    q, qd, qdd = spline(t), spline(t, 1), spline(t, 2)
+    motion = Motion.of_solution(problem, ev.x)
+    t = np.linspace(0.0, motion.total_time, max(2, int(round(motion.total_time / step)) + 1))
+    q, qd, qdd = motion.state(t)
     zmp = problem.zmp_model.evaluate(q, qd, qdd)
-    stage = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(durations) - 1)
+    stage = motion.stage_at(t)
     feet = problem.body.foot_points
     kin = problem.kin
     pts = kin.evaluate(q, qd, points=np.array([kin.index[feet[k]] for k in FOOT_POINTS]))
@@ -138,7 +108,7 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
     rows = np.arange(len(t))
     lo = pts.pos[rows, [col[problem.stages[j].trailing] for j in stage], 0]
     hi = pts.pos[rows, [col[problem.stages[j].leading] for j in stage], 0]
-    weight = problem.body.mass * float(np.linalg.norm(problem.zmp_model.gravity))
+    weight = problem.weight
     height = max((abs(pts.pos[k, col[p], 1]) for k, j in enumerate(stage) for p in problem.stages[j].contact),
                  default=0.0)
     slip = max((abs(pts.vel[k, col[p], 0]) for k, j in enumerate(stage) for p in problem.stages[j].no_slip),
@@ -237,9 +207,11 @@ def peak_torques(body, tau: np.ndarray) -> dict[str, float]:
 
 
 def write_results(prediction, out_dir) -> dict:
-    """Write result.json, trajectory.csv, solution.npz and model.xml atomically; returns result.json's data."""
+    """Write result.json, trajectory.csv and solution.npz atomically; returns result.json's data.
+
+    The MuJoCo model beside them (model.xml) is the physics package's: ``validate.mjcf.write_run``.
+    """
     from pipeline.torques import plan_torques
-    from validate.mjcf import write_mjcf
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -285,9 +257,9 @@ def write_results(prediction, out_dir) -> dict:
         "scenario": scenario_dict(prediction.scenario),
         "gradient_checks": [{"name": c.name, "rel_error": c.rel_error, "passed": c.passed}
                             for c in prediction.gradient_checks],
-        "units": {"cost": "m^2 s (weighted sum)", "zmp_support": "m", "normal_force": "N", "friction": "N",
-                  "stance_height": "m", "no_slip": "m/s", "clearance": "m", "boundary": "m",
-                  "total_time": "s", "bounds": "rad or m", "peak_torque_Nm": "N m"},
+        "units": {"cost": "m^2 s (weighted sum)", **problem.units(), "bounds": "rad or m",
+                  "peak_torque_Nm": "N m"},
+        "tolerances": problem.tolerances(),
         "versions": versions(),
     }
     cols, data, stage_names = trajectory_table(problem, ev, tau)
@@ -299,10 +271,10 @@ def write_results(prediction, out_dir) -> dict:
     npz = io.BytesIO()
     ctrl, _ = problem.layout.split(res.x)
     np.savez(npz, knots=ev.knots, control_points=ctrl, stage_durations=durations,
+             samples_per_stage=problem.samples.per_stage, spans_per_stage=problem.layout.spans,
              coordinates=np.array(problem.body.coordinates), stage_names=np.array(summary["stage_names"]))
     atomic_write_text(out / "trajectory.csv", buf.getvalue())
     atomic_write_bytes(out / "solution.npz", npz.getvalue())
-    write_mjcf(problem.body, prediction.scenario, out / "model.xml")
     atomic_write_text(out / "result.json", json.dumps(summary, indent=2, sort_keys=False, default=_json) + "\n")
     return summary
 

@@ -36,33 +36,9 @@ from pipeline.zmp import AppliedLoad
 STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
 NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
-#: Checks of ``gaitzmp validate`` (validate/compare.py) and their default thresholds; a scenario's
-#: ``validation`` section overrides them (``required_friction`` defaults to the ground's friction).
-VALIDATION_THRESHOLDS = {
-    "zmp_inverse_max_err_m": 1e-6,
-    "cop_zmp_rms_m": 0.02,
-    "cop_zmp_rms_single_support_m": 0.01,
-    "cop_zmp_rms_double_support_m": 0.03,
-    "cop_zmp_max_m": 0.15,
-    "grf_rms_rel_err": 0.25,
-    "root_drift_m": 0.05,
-    "tracking_max_err_rad": 0.1,
-    "slip_max_m": 0.01,
-    "required_friction": None,
-    "fell": False,
-    "replay_completed": True,
-    "cop_zmp_rms_unfiltered_m": float("inf"),      # reported, not a pass/fail check
-    "contact_friction_max": float("inf"),          # reported: largest |F_t / F_n| of one contact
-}
-#: formulation options: key -> (type, low, high); see pipeline.formulation.Options
-FORMULATION_KEYS = {
-    "spans_per_stage": (int, 1, 8), "constraint_form": (str, None, None),
-    "stance_tolerance": (float, 0.0, 0.01), "slip_tolerance": (float, 0.0, 0.1),
-    "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
-    "clearance": (float, 0.0, 0.1), "friction_use": (float, 0.01, 1.0), "stability_weight": (float, 0.0, 1e6),
-    "smoothness_weight": (float, 0.0, 1e6), "com_acceleration_weight": (float, 0.0, 1e6),
-    "posture_weight": (float, 0.0, 1e6),
-}
+#: Checks of ``gaitzmp validate`` and their default thresholds (models/validation.yaml, data shared with
+#: validate/compare.py); a scenario's ``validation`` section overrides them.
+VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
 MAX_SLOPE_RAD = 1.2
 
 
@@ -181,12 +157,13 @@ def _parse_validation(r: Reader, doc: object) -> dict:
 
 
 def _parse_formulation(r: Reader, doc: object) -> dict:
-    from pipeline.formulation import CONSTRAINT_FORMS
+    from pipeline.formulation.options import CONSTRAINT_FORMS, formulation_keys
 
-    d = r.mapping(doc, "formulation", set(FORMULATION_KEYS))
+    keys = formulation_keys()
+    d = r.mapping(doc, "formulation", set(keys))
     out = {}
     for key, value in d.items():
-        kind, low, high = FORMULATION_KEYS[key]
+        kind, low, high = keys[key]
         f = f"formulation.{key}"
         if kind is int:
             out[key] = r.integer(value, f, low, high)

@@ -39,7 +39,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import minimize
 
-from pipeline.body import Body
+from pipeline.body import STANDARD_GRAVITY, Body
+from pipeline.formulation.options import options_from
 from pipeline.kinematics import Kinematics
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
 
@@ -140,9 +141,10 @@ class StaticBalance:
         for gap, edge, where, verb in ((toe_gap, "toe", f"no further forward than {100 * fore:.1f} cm", "slow down"),
                                        (heel_gap, "heel", f"no further back than {100 * rear:.1f} cm", "speed up")):
             if gap > 1e-3:
+                accel = STANDARD_GRAVITY * gap / self.com_height_m
                 out.append(f"statics: standing, the loads let the static ZMP come {where} from the heel of the "
                            f"{100 * self.foot_length_m:.1f} cm foot; the stepping pattern hands the support over at "
-                           f"the {edge}, so the body must {verb} by about {9.81 * gap / self.com_height_m:.1f} m/s^2 "
+                           f"the {edge}, so the body must {verb} by about {accel:.1f} m/s^2 "
                            f"at every hand-over ({100 * gap:.1f} cm short)")
         return out
 
@@ -305,7 +307,7 @@ def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin:
     gravity = gravity_vector(slope)
     problem = _Posture(body, gravity, loads, zmp_margin)
     ft, fn = problem.model.static_reaction(body.mass)
-    weight = body.mass * float(np.linalg.norm(gravity))
+    weight = body.weight
     tries = [problem.upright(a) for a in (0.0, 0.4, 0.8)] + list(starts or [])
     s, q = problem.solve(tries)
     if q is None:                                        # no start reached a flat stance foot: report the upright
@@ -337,8 +339,7 @@ def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin:
 def scenario_balance(scenario, options=None, body: Body | None = None) -> StaticBalance:
     """``static_balance`` of a scenario with its formulation's margins (``options`` or the scenario's)."""
     if options is None:
-        from pipeline.predict import options_for
-        options = options_for(scenario)
+        options = options_from(scenario.formulation)
     return static_balance(body or scenario.body(), scenario.slope, scenario.loads, scenario.friction,
                           options.zmp_margin, options.friction_use, options.min_normal_force)
 
@@ -362,8 +363,7 @@ def load_limit(scenario, options=None, max_factor: float = 10.0) -> tuple[float,
     Returns ``(0.0, balance at no load)`` when even the unloaded body does not balance.
     """
     if options is None:
-        from pipeline.predict import options_for
-        options = options_for(scenario)
+        options = options_from(scenario.formulation)
     body = scenario.body()
 
     def balance(factor):
@@ -375,11 +375,35 @@ def load_limit(scenario, options=None, max_factor: float = 10.0) -> tuple[float,
     return factor, balance(factor)
 
 
+def reach_load_limit(scenario, options=None, max_factor: float = 10.0) -> tuple[float, StaticBalance]:
+    """Largest factor on the loads for which a standing posture can still move the ZMP over the whole foot.
+
+    Past it the gait must make up the gap (``StaticBalance.reach_gaps``) with the body's acceleration at
+    every hand-over of the support; it is below ``load_limit``, and a motion may well converge past it.
+    """
+    if options is None:
+        options = options_from(scenario.formulation)
+    body = scenario.body()
+
+    def balance(factor):
+        loads = _loads_scaled(scenario.loads, factor)
+        return static_balance(body, scenario.slope, loads, scenario.friction, options.zmp_margin,
+                              options.friction_use, options.min_normal_force, reach=True)
+
+    def reaches(factor):
+        b = balance(factor)
+        return b.feasible and max(b.reach_gaps()) <= 0.0
+
+    if not scenario.loads or not reaches(0.0):
+        return 0.0, balance(0.0)
+    factor = _bisect(reaches, 0.0, max_factor, LIMIT_TOLERANCE)
+    return factor, balance(factor)
+
+
 def slope_limit(scenario, options=None, direction: float = 1.0, steepest: float = 1.2) -> tuple[float, StaticBalance]:
     """Steepest slope [rad] (uphill for ``direction`` +1, downhill for -1) that statics allows, with its balance."""
     if options is None:
-        from pipeline.predict import options_for
-        options = options_for(scenario)
+        options = options_from(scenario.formulation)
     body = scenario.body()
 
     def balance(slope):

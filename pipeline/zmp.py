@@ -17,9 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.body import STANDARD_GRAVITY
 from pipeline.kinematics import Kinematics, KinematicsData
-
-STANDARD_GRAVITY = 9.81  # m/s^2
 
 
 def gravity_vector(slope: float, g: float = STANDARD_GRAVITY) -> np.ndarray:
@@ -68,6 +67,11 @@ class ZMPModel:
         Gravity vector in the ground frame [m/s^2]; see ``gravity_vector``.
     loads : sequence of AppliedLoad
     """
+
+    @classmethod
+    def on_slope(cls, kinematics: Kinematics, slope: float, loads=()) -> ZMPModel:
+        """The model on ground of ``slope`` [rad] (standard gravity, ``gravity_vector``) with ``loads``."""
+        return cls(kinematics, gravity_vector(slope), loads)
 
     def __init__(self, kinematics: Kinematics, gravity, loads=()) -> None:
         self.kin = kinematics

@@ -16,6 +16,8 @@ from pipeline.body import COORDINATES, load_body
 from pipeline.cli import main
 from tests.optimized import BUILTIN
 
+pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
+
 
 def test_scenarios_lists_the_builtins(capsys):
     assert main(["scenarios"]) == 0

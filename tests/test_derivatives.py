@@ -9,7 +9,6 @@ most 1e-6.  A Jacobian that a module offers but that is missing here fails
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
 import pytest
@@ -150,56 +149,9 @@ def test_registry_covers_every_jacobian():
 
 # --- the formulation's terms (pipeline.formulation) ------------------------------------------
 
-@functools.lru_cache(maxsize=4)
-def _small_problem(form: str = "per-sample"):
-    """A 4-stage problem with a load and a slope, so that every term is non-trivial.
+from tests.problems import formulation_cases, small_problem  # noqa: E402
 
-    Its 1.6 s keep the random points near the initial guess away from a vanishing normal reaction,
-    where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
-    """
-    from pipeline.formulation import Options
-    from pipeline.predict import build_problem
-    from pipeline.scenario import parse_scenario
-
-    doc = {"name": "small", "ground": {"slope": 0.1},
-           "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
-           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.6},
-           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
-                        {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
-           "samples_per_stage": 4,
-           "formulation": {"spans_per_stage": 2, "constraint_form": form}}
-    problem, x0, _ = build_problem(parse_scenario(doc, "inline"))
-    assert isinstance(problem.options, Options)
-    return problem, x0
-
-
-def formulation_case(term_name: str, form: str = "per-sample"):
-    def build(rng, body, kin):
-        problem, x0 = _small_problem(form)
-        problem._cache = None
-        x = x0 + rng.normal(0.0, 0.01, x0.shape)
-        lay = problem.layout
-        x[lay.n_ctrl_vars:] = x0[lay.n_ctrl_vars:] * rng.uniform(0.9, 1.1, lay.n_stages)
-        terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
-        if term_name == "cost":
-            return (lambda z: np.array([problem.cost(z)[0]]), lambda z: problem.cost(z)[1][None, :], x)
-        term = terms[term_name]
-
-        def fun(z):
-            return term.evaluate(problem.evaluate(z)).value
-
-        def jac(z):
-            return term.evaluate(problem.evaluate(z)).jac
-
-        return fun, jac, x
-    return build
-
-
-FORMULATION_TERMS = ("stability", "smoothness", "com_acceleration", "posture", "zmp_support", "normal_force",
-                     "friction", "stance_height", "no_slip", "clearance", "boundary", "total_time", "cost")
-REGISTRY.update({f"formulation.{n}": formulation_case(n) for n in FORMULATION_TERMS})
-REGISTRY.update({f"formulation.{n}_integral": formulation_case(f"{n}_integral", "integral")
-                 for n in ("zmp_support", "normal_force", "friction", "stance_height", "no_slip", "clearance")})
+REGISTRY.update(formulation_cases())
 
 
 def test_registry_covers_every_formulation_term():
@@ -216,7 +168,7 @@ def test_registry_covers_every_formulation_term():
 
 @pytest.mark.parametrize("name", ["smoothness", "posture"])
 def test_gauss_newton_hessian_is_exact_for_quadratic_terms(name):
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     term = next(t for _, t in problem.costs if t.name == name)
     lay = problem.layout
     cols = np.arange(0, lay.n_ctrl_vars, 7)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.formulation import MARGIN_RAMP, ComAccelerationCost, ZMPSupport
-from tests.test_derivatives import _small_problem
+from tests.problems import small_problem
 
 
 def test_zmp_margin_ramps_to_zero_where_supports_meet():
     """The margin holds mid-stage, is 0 on the trailing side at a stage's start and on the leading side at its end."""
-    problem, _ = _small_problem()
+    problem, _ = small_problem()
     term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
     above, below = term.margins()                        # x - xi_m >= above, xi_M - x >= below
     s = problem.samples.p / problem.samples.per_stage
@@ -23,7 +23,7 @@ def test_zmp_margin_ramps_to_zero_where_supports_meet():
 
 def test_a_stage_change_puts_the_zmp_on_the_shared_point_by_one_equality():
     """Where stages meet, one equality row ``(x_ZMP - shared) F_n / W = 0`` replaces two opposing inequalities."""
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
     lower, upper = term.bounds()
     rows = term.rows()
@@ -49,7 +49,7 @@ def test_a_stage_change_puts_the_zmp_on_the_shared_point_by_one_equality():
 def test_one_row_per_instant_for_stage_independent_constraints():
     """The two samples of a stage change are one instant: normal force, friction and a point on the ground in
     both stages get one row there (duplicated rows make the constraint Jacobian rank-deficient)."""
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     s = problem.samples
     for term in problem.constraints:
         if term.name in ("normal_force", "friction"):
@@ -63,7 +63,7 @@ def test_one_row_per_instant_for_stage_independent_constraints():
 
 def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
     """A motionless body under gravity and loads has no CoM acceleration; the static reaction balances both."""
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     zm = problem.zmp_model
     q = problem.evaluate(x0).q[:3]
     rest = zm.evaluate(q, np.zeros_like(q), np.zeros_like(q))
@@ -82,7 +82,7 @@ def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
 
 def _outside_structure(problem, x) -> dict:
     """Per constraint term, how many non-zero Jacobian entries fall outside ``_structure``."""
-    from pipeline.solve import _structure
+    from pipeline.ipopt_backend import _structure
 
     rows, cols, blocks = _structure(problem)
     declared = np.zeros((rows.max() + 1, problem.layout.n), bool)
@@ -96,7 +96,7 @@ def _outside_structure(problem, x) -> dict:
 
 def test_constraint_jacobians_stay_inside_the_declared_sparsity():
     """IPOPT is given only the entries of ``_structure``: a term writing outside it would be silently cut."""
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     x = x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape)
     assert all(v == 0 for v in _outside_structure(problem, x).values()), _outside_structure(problem, x)
 
@@ -119,7 +119,7 @@ def test_the_sparsity_check_sees_a_term_that_couples_distant_samples():
             jac = ev.chain(np.array([len(ev.q) - 1]), e) - ev.chain(np.array([0]), e)
             return TermValue(ev.q[-1, :1] - ev.q[0, :1], jac, self.rows())
 
-    problem, x0 = _small_problem()
+    problem, x0 = small_problem()
     saved = list(problem.constraints)
     try:
         problem.constraints.append(EndMinusStart(problem))

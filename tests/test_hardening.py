@@ -27,6 +27,7 @@ def _write(tmp_path, name, **changes):
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,changes,cause", [
     ("push-5000", {"loads": [{"point": "shoulder", "force": [-5000.0, 0.0]}]}, "need friction |F_t|/F_n = 6.37"),
     ("slope-1.1", {"ground.slope": 1.1}, "need friction |F_t|/F_n = 1.96"),

@@ -18,6 +18,8 @@ import pytest
 from pipeline.results import step_lengths
 from tests.optimized import BUILTIN, optimized
 
+pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
+
 GOLDEN = Path(__file__).parent / "golden"
 
 

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from pipeline.errors import InputError
-from pipeline.results import write_results
 from tests.optimized import optimized
+from validate.mjcf import write_run
 from validate.plan import load_plan
+
+pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,7 @@ def push_run(tmp_path_factory):
     from pipeline.cli import main
 
     out = tmp_path_factory.mktemp("push")
-    write_results(optimized("push-250"), out)
+    write_run(optimized("push-250"), out)
     assert main(["validate", str(out)]) == 0
     return out
 
@@ -49,7 +51,7 @@ def test_run_ends_with_the_report(tmp_path):
 
 
 def test_without_matplotlib_a_one_line_message_says_how_to_get_it(monkeypatch):
-    from pipeline.report import require_matplotlib
+    from validate.report.figures import require_matplotlib
 
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     with pytest.raises(InputError) as err:
@@ -61,7 +63,7 @@ def test_without_matplotlib_a_one_line_message_says_how_to_get_it(monkeypatch):
 def test_render_writes_video_frames_that_are_not_blank(push_run, tmp_path, suffix, source):
     import imageio.v2 as imageio
 
-    from validate.render import render_video
+    from validate.report.render import render_video
 
     out = tmp_path / f"motion{suffix}"
     info = render_video(load_plan(push_run), out, source=source, fps=8, width=200, height=120)
@@ -73,16 +75,16 @@ def test_render_writes_video_frames_that_are_not_blank(push_run, tmp_path, suffi
 
 
 def test_render_refuses_a_replay_that_was_never_run(tmp_path):
-    from validate.render import render_video
+    from validate.report.render import render_video
 
-    write_results(optimized("walk"), tmp_path)
+    write_run(optimized("walk"), tmp_path)
     with pytest.raises(InputError, match="replay.npz: missing"):
         render_video(load_plan(tmp_path), tmp_path / "m.mp4", source="replay")
 
 
 def test_mot_export_reads_back_with_header_degrees_and_values(push_run):
     from pipeline.cli import main
-    from pipeline.export import read_mot
+    from validate.report.export import read_mot
 
     assert main(["export", str(push_run), "--format", "mot", "--rate", "50"]) == 0
     header, columns, data = read_mot(push_run / "motion.mot")

@@ -69,14 +69,14 @@ REPLAY_FAILS = {"75 kg body", "550 N"}
 
 @pytest.mark.parametrize("label", sorted(NEIGHBOURS))
 def test_push_500s_neighbours_converge_and_validate(label, tmp_path, request):
-    from pipeline.results import write_results
     from validate.compare import validate_plan
+    from validate.mjcf import write_run
     from validate.plan import load_plan
 
     scenario = NEIGHBOURS[label]()
     pred = predict(scenario)
     assert pred.result.converged, f"{label}: {pred.result.status.value} {pred.result.message}"
-    write_results(pred, tmp_path / "run")
+    write_run(pred, tmp_path / "run")
     if label in REPLAY_FAILS:
         request.applymarker(pytest.mark.xfail(strict=True, reason="converges; the replay slips (issue 10 note)"))
     validation = validate_plan(load_plan(tmp_path / "run"))
@@ -87,13 +87,13 @@ def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
     """700 N at the shoulder: statics allow about 690 N; the solve stops, names the reason, writes its files."""
     import json
 
-    from pipeline.results import write_results
+    from validate.mjcf import write_run
 
     scenario = _push_500(name="push-700", loads=(AppliedLoad("shoulder", (-700.0, 0.0)),))
     pred = predict(scenario)
     assert pred.result.status.value == "infeasible"
     assert pred.statics is not None and not pred.statics.feasible
-    doc = write_results(pred, tmp_path / "run")
+    doc = write_run(pred, tmp_path / "run")
     assert any("no standing posture" in cause and "behind the heel" in cause and "l_ankle 30 deg" in cause
                for cause in doc["diagnosis"]), doc["diagnosis"]
     assert json.loads((tmp_path / "run" / "result.json").read_text())["statics"]["feasible"] is False

@@ -11,7 +11,7 @@ from pipeline.body import load_body
 from pipeline.kinematics import Kinematics
 from pipeline.predict import options_for
 from pipeline.scenario import load_scenario
-from pipeline.statics import load_limit, scenario_balance, slope_limit, static_balance
+from pipeline.statics import load_limit, reach_load_limit, scenario_balance, slope_limit, static_balance
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
 
 
@@ -111,3 +111,13 @@ def test_a_heavy_push_leaves_the_zmp_short_of_the_toe_and_says_by_how_much():
     (note,) = heavy.gait_notes()
     assert f"{100 * toe_gap:.1f} cm short" in note and "slow down" in note and "toe" in note
     assert f"{9.81 * toe_gap / heavy.com_height_m:.1f} m/s^2" in note
+
+
+@pytest.mark.slow
+def test_the_reach_limit_lies_below_the_static_limit_and_separates_reaching_from_falling_short():
+    sc = load_scenario("push-250")
+    reach, at_reach = reach_load_limit(sc)
+    factor, _ = load_limit(sc)
+    assert 0.0 < reach < factor
+    assert max(at_reach.reach_gaps()) <= 0.0
+    assert _reach(250.0 * reach + 10.0).reach_gaps()[1] > 0.0

@@ -8,13 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from pipeline.results import write_results
 from pipeline.torques import joint_torques, leading_share
 from tests.optimized import optimized
 from validate.inverse import generalized_force_needed
-from validate.mjcf import qpos_index
+from validate.mjcf import qpos_index, write_run
 from validate.plan import load_plan
 from validate.replay import _ground_share
+
+pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
 
 
 def _mujoco_torques(plan, t):
@@ -43,7 +44,7 @@ def _mujoco_torques(plan, t):
 
 @pytest.mark.parametrize("name", ["walk", "push-250", "climb-0.5", "pickup-250"])
 def test_torques_agree_with_mujoco_inverse_dynamics(name, tmp_path):
-    write_results(optimized(name), tmp_path)
+    write_run(optimized(name), tmp_path)
     plan = load_plan(tmp_path)
     t = np.linspace(0.0, plan.total_time, 157)
     q, qd, qdd = plan.state(t)
@@ -62,7 +63,7 @@ def test_torques_agree_with_mujoco_inverse_dynamics(name, tmp_path):
 def test_trajectory_csv_and_result_json_carry_the_torques(tmp_path):
     import json
 
-    summary = write_results(optimized("walk"), tmp_path)
+    summary = write_run(optimized("walk"), tmp_path)
     body = optimized("walk").problem.body
     with open(tmp_path / "trajectory.csv") as f:
         rows = list(csv.DictReader(f))

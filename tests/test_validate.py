@@ -9,24 +9,25 @@ import numpy as np
 import pytest
 
 from pipeline.errors import InputError
-from pipeline.results import write_results
 from tests.optimized import optimized
 from validate.compare import DEFAULT_THRESHOLDS, inverse_check, replay_metrics
-from validate.mjcf import write_mjcf
+from validate.mjcf import write_mjcf, write_run
 from validate.plan import load_plan
 from validate.replay import replay
+
+pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
 
 
 @pytest.fixture(scope="module")
 def walk_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("walk")
-    write_results(optimized("walk"), out)
+    write_run(optimized("walk"), out)
     return out
 
 
 @pytest.mark.parametrize("name", ["walk", "push-250", "climb-0.5"])
 def test_mujoco_inverse_dynamics_zmp_equals_the_prediction(name, tmp_path):
-    write_results(optimized(name), tmp_path)
+    write_run(optimized(name), tmp_path)
     worst, parts = inverse_check(load_plan(tmp_path))
     assert worst <= DEFAULT_THRESHOLDS["zmp_inverse_max_err_m"]
     assert set(parts) == {"samples", "dense"}
@@ -97,7 +98,7 @@ def test_validate_command_writes_validation_json(walk_dir, tmp_path):
 @pytest.fixture(scope="module")
 def push_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("push")
-    write_results(optimized("push-250"), out)
+    write_run(optimized("push-250"), out)
     return out
 
 
@@ -175,7 +176,7 @@ def test_run_optimizes_then_validates_end_to_end(name, tmp_path):
 def test_every_builtin_scenario_passes_validation(name, tmp_path):
     from validate.compare import validate_plan
 
-    write_results(optimized(name), tmp_path)
+    write_run(optimized(name), tmp_path)
     validation = validate_plan(load_plan(tmp_path))
     assert validation.passed, validation.failed()
     assert validation.replay.diverged_at_s is None

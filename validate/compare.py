@@ -11,15 +11,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.kinematics import Kinematics
+from pipeline.results import DENSE_STEP_S
 from pipeline.scenario import VALIDATION_THRESHOLDS
-from pipeline.zmp import ZMPModel, gravity_vector
+from pipeline.zmp import ZMPModel
 from validate.inverse import inverse_zmp
 from validate.plan import Plan
 from validate.replay import FOOT_KEYS, ReplayRecord, replay
 
 #: check -> default threshold (a number: value <= threshold passes; a bool: the value must equal it).
 DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
-DENSE_STEP_S = 0.001
 #: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
 #: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
 FORCE_FILTER_HZ = 20.0
@@ -54,16 +54,11 @@ class Validation:
 
 def inverse_check(plan: Plan) -> tuple[float, dict]:
     """Largest |MuJoCo inverse-dynamics ZMP - predicted ZMP| [m] at the samples and on a 1 ms grid."""
-    from pipeline.formulation import samples_per_stage
-
     model = plan.model
     total = plan.total_time
-    spans = (len(plan.knots) - 7) // len(plan.durations)          # clamped cubic: n_ctrl = spans + 3
-    per_stage = samples_per_stage(plan.scenario.samples_per_stage, spans)
-    samples = np.concatenate([plan.stage_times[j] + np.linspace(0, 1, per_stage + 1)
-                              * plan.durations[j] for j in range(len(plan.durations))])
+    samples = plan.sample_times()
     dense = np.linspace(0.0, total, int(round(total / DENSE_STEP_S)) + 1)
-    zmp_model = ZMPModel(Kinematics(plan.body), gravity_vector(plan.scenario.slope), plan.scenario.loads)
+    zmp_model = ZMPModel.on_slope(Kinematics(plan.body), plan.scenario.slope, plan.scenario.loads)
     worst = {}
     for name, t in (("samples", samples), ("dense", dense)):
         q, qd, qdd = plan.state(t)
@@ -91,7 +86,7 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
 
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
     """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay."""
-    weight = plan.body.mass * 9.81
+    weight = plan.body.weight
     use = rec.t > SETTLE_S
     if not np.any(use):                                   # a replay stopped within the settling window
         use = np.arange(len(rec.t)) > 0
@@ -162,7 +157,7 @@ def write_validation(validation: Validation, path) -> dict:
     """validation.json: ``passed``, per check its value and threshold, and the replay's timing."""
     import json
 
-    from pipeline.results import atomic_write_text
+    from pipeline.atomic import atomic_write_text
 
     doc = {"passed": validation.passed, "failed": validation.failed(),
            "checks": {c.name: {"value": c.value, "threshold": c.threshold, "passed": c.passed}
@@ -181,7 +176,7 @@ def write_replay(validation: Validation, path) -> None:
     """
     import io
 
-    from pipeline.results import atomic_write_bytes
+    from pipeline.atomic import atomic_write_bytes
 
     rec = validation.replay
     grf, cop = filtered_force(rec)

@@ -128,11 +128,25 @@ def build_model(body: Body, scenario: Scenario) -> mujoco.MjModel:
 
 def write_mjcf(body: Body, scenario: Scenario, path) -> str:
     """Write the MJCF XML to ``path`` atomically; returns the XML text."""
-    from pipeline.results import atomic_write_text
+    from pipeline.atomic import atomic_write_text
 
     xml = mjcf_text(build_spec(body, scenario))
     atomic_write_text(path, xml)
     return xml
+
+
+def write_run(prediction, out_dir) -> dict:
+    """A run directory: the core's result files (``pipeline.results.write_results``) and model.xml beside them.
+
+    Returns result.json's data.
+    """
+    from pathlib import Path
+
+    from pipeline.results import write_results
+
+    summary = write_results(prediction, out_dir)
+    write_mjcf(prediction.problem.body, prediction.scenario, Path(out_dir) / "model.xml")
+    return summary
 
 
 def mjcf_text(spec: mujoco.MjSpec) -> str:

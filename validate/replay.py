@@ -26,7 +26,7 @@ import numpy as np
 
 from pipeline.kinematics import Kinematics
 from pipeline.torques import leading_share
-from pipeline.zmp import ZMPModel, gravity_vector
+from pipeline.zmp import ZMPModel
 from validate.inverse import apply_loads, generalized_force_needed
 from validate.mjcf import qpos_index
 from validate.plan import Plan
@@ -89,7 +89,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     t = np.arange(n + 1) * dt
     q, qd, qdd = plan.state(t)
     kin = Kinematics(body)
-    zmp_model = ZMPModel(kin, gravity_vector(plan.scenario.slope), plan.scenario.loads)
+    zmp_model = ZMPModel.on_slope(kin, plan.scenario.slope, plan.scenario.loads)
     planned = zmp_model.evaluate(q, qd, qdd)
     data = mujoco.MjData(model)
     inverse = mujoco.MjData(model)                     # the controller's own inverse dynamics
@@ -109,7 +109,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     sites = [site_of[k] for k in FOOT_KEYS]
     stage_of = plan.stage_at(t)
     sts = plan.stages
-    weight = body.mass * np.linalg.norm(model.opt.gravity)
+    weight = body.weight
     rec_q = np.zeros((n + 1, body.n_coordinates))
     cop = np.full(n + 1, np.nan)
     grf = np.zeros((n + 1, 2))

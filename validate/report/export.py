@@ -62,19 +62,19 @@ def read_mot(path) -> tuple[dict, list[str], np.ndarray]:
     return header, columns, data
 
 
-def export(plan, fmt: str, rate_hz: float = DEFAULT_RATE_HZ, output=None) -> Path:
+def export(motion, fmt: str, rate_hz: float = DEFAULT_RATE_HZ, output=None) -> Path:
     """Write ``motion.mot`` or ``motion_<rate>hz.csv`` (or ``output``) atomically; returns the path."""
-    from pipeline.results import atomic_write_text
+    from pipeline.atomic import atomic_write_text
 
     if fmt not in FORMATS:
         raise InputError("command line", "--format", f"expected one of {', '.join(FORMATS)}, got {fmt!r}")
-    t = sample_times(plan.total_time, rate_hz)
-    q, qd, qdd = plan.state(t)
-    body = plan.body
-    d = Path(plan.directory)
+    t = sample_times(motion.total_time, rate_hz)
+    q, qd, qdd = motion.state(t)
+    body = motion.body
+    d = Path(motion.directory)
     if fmt == "mot":
         path = Path(output) if output else d / "motion.mot"
-        atomic_write_text(path, mot_text(plan.scenario.name, t, q, body.coordinates, body.kinds))
+        atomic_write_text(path, mot_text(motion.scenario.name, t, q, body.coordinates, body.kinds))
     else:
         path = Path(output) if output else d / f"motion_{rate_hz:g}hz.csv"
         atomic_write_text(path, csv_text(t, q, qd, qdd, body.coordinates))

@@ -37,17 +37,17 @@ def _ground_frame(slope: float):
     return np.array([[c, -s], [s, c]])
 
 
-def _stage_shading(ax, plan):
+def _stage_shading(ax, motion):
     """Shade single-support stages and name every stage along the top of ``ax``."""
-    edges = plan.stage_times
-    for j, st in enumerate(plan.stages):
+    edges = motion.stage_times
+    for j, st in enumerate(motion.stages):
         if st.support == "SS":
             ax.axvspan(edges[j], edges[j + 1], color="0.92", zorder=0)
         ax.text(0.5 * (edges[j] + edges[j + 1]), 1.0, st.kind, transform=ax.get_xaxis_transform(),
                 ha="center", va="bottom", fontsize=7)
 
 
-def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
+def frames_figure(motion, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
     """``frames.png``: the stick figure at regular intervals, ground line, loads as arrows, contacts marked.
 
     Drawn in the world frame: on a slope the ground line is tilted by the
@@ -56,11 +56,11 @@ def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
     from pipeline.kinematics import Kinematics
 
     plt = require_matplotlib()
-    body, sc = plan.body, plan.scenario
+    body, sc = motion.body, motion.scenario
     kin = Kinematics(body)
-    n = max(2, int(round(plan.total_time * frames_per_s)) + 1)
-    t = np.linspace(0.0, plan.total_time, n)
-    q, qd, qdd = plan.state(t)
+    n = max(2, int(round(motion.total_time * frames_per_s)) + 1)
+    t = np.linspace(0.0, motion.total_time, n)
+    q, qd, qdd = motion.state(t)
     pos = kin.evaluate(q, qd, qdd).pos[:, : len(kin.point_names)]          # (n, P, 2) ground frame
     R = _ground_frame(sc.slope)
     world = pos @ R.T
@@ -68,13 +68,13 @@ def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
     lines = [(seg.origin, name) for seg in body.segments for name in seg.points]
     feet = [(f"{side}_heel", f"{side}_toe") for side in "lr"]
     cmap = plt.get_cmap("viridis")
-    stage_of = plan.stage_at(t)
+    stage_of = motion.stage_at(t)
     for k in range(n):
         colour = cmap(k / max(n - 1, 1))
         for a, b in lines + feet:
             pa, pb = world[k, kin.index[a]], world[k, kin.index[b]]
             ax.plot([pa[0], pb[0]], [pa[1], pb[1]], color=colour, lw=1.4)
-        for key in plan.stages[stage_of[k]].contact:
+        for key in motion.stages[stage_of[k]].contact:
             p = world[k, kin.index[body.foot_points[key]]]
             ax.plot(p[0], p[1], "v", color=colour, ms=5)
         for load in sc.loads:
@@ -92,31 +92,31 @@ def frames_figure(plan, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     loads = ", ".join(f"{ld.point} {tuple(round(v, 1) for v in ld.force)} N" for ld in sc.loads) or "no load"
-    ax.set_title(f"{sc.name}: {n} frames over {plan.total_time:.2f} s (dark = start); slope {sc.slope:.2f} rad; "
+    ax.set_title(f"{sc.name}: {n} frames over {motion.total_time:.2f} s (dark = start); slope {sc.slope:.2f} rad; "
                  f"{loads}", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
 
 
-def zmp_figure(plan, path: Path, validation: dict | None = None, replay=None) -> None:
+def zmp_figure(motion, path: Path, validation: dict | None = None, replay=None) -> None:
     """``zmp.png``: x_ZMP in its base-of-support band over time, stages shaded; the replay's CoP if given."""
     from pipeline.kinematics import Kinematics
     from pipeline.stepping import support_points
-    from pipeline.zmp import ZMPModel, gravity_vector
+    from pipeline.zmp import ZMPModel
 
     plt = require_matplotlib()
-    body, sc = plan.body, plan.scenario
+    body, sc = motion.body, motion.scenario
     kin = Kinematics(body)
-    t = np.linspace(0.0, plan.total_time, max(200, int(plan.total_time * 500)))
-    q, qd, qdd = plan.state(t)
-    zmp = ZMPModel(kin, gravity_vector(sc.slope), sc.loads).evaluate(q, qd, qdd).x
-    trailing, leading = support_points(plan.stages, plan.stage_at(t), body.foot_points)
+    t = np.linspace(0.0, motion.total_time, max(200, int(motion.total_time * 500)))
+    q, qd, qdd = motion.state(t)
+    zmp = ZMPModel.on_slope(kin, sc.slope, sc.loads).evaluate(q, qd, qdd).x
+    trailing, leading = support_points(motion.stages, motion.stage_at(t), body.foot_points)
     pos = kin.evaluate(q).pos
     rows = np.arange(len(t))
     lo = pos[rows, [kin.index[p] for p in trailing], 0]
     hi = pos[rows, [kin.index[p] for p in leading], 0]
     fig, ax = plt.subplots(figsize=(10, 4))
-    _stage_shading(ax, plan)
+    _stage_shading(ax, motion)
     ax.fill_between(t, lo, hi, color="tab:green", alpha=0.25, label="base of support")
     ax.plot(t, zmp, color="k", lw=1.2, label="predicted ZMP")
     if replay is not None:
@@ -138,7 +138,7 @@ def zmp_figure(plan, path: Path, validation: dict | None = None, replay=None) ->
     _save(fig, path)
 
 
-def series_figure(plan, t, columns: dict[str, np.ndarray], ylabel: str, title: str, path: Path) -> None:
+def series_figure(motion, t, columns: dict[str, np.ndarray], ylabel: str, title: str, path: Path) -> None:
     """A grid of time series (``joints.png``, ``torques.png``), stages shaded in each panel."""
     plt = require_matplotlib()
     names = list(columns)
@@ -146,7 +146,7 @@ def series_figure(plan, t, columns: dict[str, np.ndarray], ylabel: str, title: s
     nrow = int(np.ceil(len(names) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(12, 2.2 * nrow), sharex=True, squeeze=False)
     for ax, name in zip(axes.ravel()[: len(names)], names, strict=True):
-        _stage_shading(ax, plan)
+        _stage_shading(ax, motion)
         ax.plot(t, columns[name], lw=1.0)
         ax.set_title(name, fontsize=8, pad=10)
         ax.tick_params(labelsize=7)
@@ -159,18 +159,18 @@ def series_figure(plan, t, columns: dict[str, np.ndarray], ylabel: str, title: s
     _save(fig, path)
 
 
-def write_report(plan) -> list[Path]:
-    """Draw the four figures of a plan's directory; the replay's CoP when ``replay.npz`` exists."""
+def write_report(motion) -> list[Path]:
+    """Draw the four figures of a motion's directory; the replay's CoP when ``replay.npz`` exists."""
     import json
 
     from pipeline.kinematics import Kinematics
     from pipeline.stepping import support_points
     from pipeline.torques import joint_torques
-    from pipeline.zmp import ZMPModel, gravity_vector
+    from pipeline.zmp import ZMPModel
 
     require_matplotlib()
-    d = Path(plan.directory)
-    body, sc = plan.body, plan.scenario
+    d = Path(motion.directory)
+    body, sc = motion.body, motion.scenario
     validation = replay = None
     if (d / "validation.json").is_file():
         try:
@@ -184,35 +184,32 @@ def write_report(plan) -> list[Path]:
         except (OSError, ValueError, KeyError, EOFError) as exc:
             raise InputError(str(d / "replay.npz"), "", f"unreadable or truncated ({exc})") from None
     written = [d / "frames.png", d / "zmp.png", d / "joints.png", d / "torques.png"]
-    frames_figure(plan, written[0])
-    zmp_figure(plan, written[1], validation, replay)
-    t = np.linspace(0.0, plan.total_time, max(200, int(plan.total_time * 200)))
-    q, qd, qdd = plan.state(t)
-    series_figure(plan, t, {c: q[:, i] for i, c in enumerate(body.coordinates)}, "m or rad",
+    frames_figure(motion, written[0])
+    zmp_figure(motion, written[1], validation, replay)
+    t = np.linspace(0.0, motion.total_time, max(200, int(motion.total_time * 200)))
+    q, qd, qdd = motion.state(t)
+    series_figure(motion, t, {c: q[:, i] for i, c in enumerate(body.coordinates)}, "m or rad",
                   f"{sc.name}: coordinates", written[2])
     kin = Kinematics(body)
-    trailing, leading = support_points(plan.stages, plan.stage_at(t), body.foot_points)
-    tau = joint_torques(kin, ZMPModel(kin, gravity_vector(sc.slope), sc.loads), q, qd, qdd,
+    trailing, leading = support_points(motion.stages, motion.stage_at(t), body.foot_points)
+    tau = joint_torques(kin, ZMPModel.on_slope(kin, sc.slope, sc.loads), q, qd, qdd,
                         trailing, leading).actuated(body)
-    series_figure(plan, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
+    series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
     return written
 
 
 def _save(fig, path: Path) -> None:
-    """Write a figure atomically (temporary file in the same directory, then rename)."""
-    import os
-    import tempfile
+    """Write a figure atomically (``pipeline.atomic``)."""
+    import io
 
     import matplotlib.pyplot as plt
 
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
+    from pipeline.atomic import atomic_write_bytes
+
+    buf = io.BytesIO()
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
+        fig.savefig(buf, dpi=110, format="png")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    atomic_write_bytes(path, buf.getvalue())

@@ -1,0 +1,140 @@
+"""Contact constraints (SPEC section 6): stance points on the ground (Eq. 20), no slip (Eq. 19), clearance.
+
+The stepping pattern says, per stage, which foot points are on the ground,
+which of them must not slide and which are in the air (``pipeline.stepping``);
+each family has one row per (instant, point).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.formulation.term import Term, TermValue, register
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+    from pipeline.stepping import Stage
+
+
+class _PointRows(Term):
+    """Rows (sample, foot point) for the points a stage lists in ``stage_points`` (a ``Stage`` field);
+    value from a point's y or x velocity."""
+
+    stage_points = "contact"
+
+    def point_rows(self, stage: Stage) -> tuple[str, ...]:
+        return getattr(stage, self.stage_points)
+
+    def _layout(self):
+        pr = self.problem
+        rows, names = [], []
+        repeat = pr.samples.repeat
+        for n, j in enumerate(pr.samples.stage):
+            # a stage change's two samples are one instant: a point listed by both stages gets one row
+            before = self.point_rows(pr.stages[j - 1]) if repeat[n] else ()
+            for pt in self.point_rows(pr.stages[j]):
+                if pt not in before:
+                    rows.append(n)
+                    names.append(pt)
+        return np.array(rows, int), names
+
+    def rows(self):
+        return self._layout()[0]
+
+    def _values(self, ev: Evaluation, component: str):
+        rows, names = self._layout()
+        val = np.empty(len(rows))
+        gq = np.zeros((len(rows), ev.q.shape[1]))
+        gqd = np.zeros_like(gq)
+        feet = self.problem.body.foot_points
+        for name in set(names):
+            sel = np.array([nm == name for nm in names])
+            pos, vel, jac, dvel = ev.point(feet[name])
+            r = rows[sel]
+            if component == "y":
+                val[sel] = pos[r, 1]
+                gq[sel] = jac[r, 1]
+            else:                                   # x velocity
+                val[sel] = vel[r, 0]
+                gq[sel] = dvel[r, 0]
+                gqd[sel] = jac[r, 0]
+        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None)
+
+
+class _Band(_PointRows):
+    """Rows ``|value| <= tolerance`` for the points ``point_rows`` names; subclasses set the value and tolerance."""
+
+    component = "y"              # "y" or "xd" (x velocity), see _PointRows._values
+    band_option = "stance_tolerance"
+
+    def bounds(self):
+        tol = getattr(self.problem.options, self.band_option)
+        m = len(self.rows())
+        return np.full(m, -tol), np.full(m, tol)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, self.component)
+        return TermValue(val, jac, rows)
+
+
+@register
+class StanceHeight(_Band):
+    """Ground points on the ground (Eq. 20): ``|y| <= stance_tolerance`` [m] (= 0 when the tolerance is 0)."""
+
+    name, unit, order, scale, tolerance, sampled = "stance_height", "m", 40, 1e-3, 1e-4, True
+    component, band_option, stage_points = "y", "stance_tolerance", "contact"
+
+
+@register
+class NoSlip(_Band):
+    """No slip of ground points (Eq. 19): ``|x velocity| <= slip_tolerance`` [m/s]."""
+
+    name, unit, order, scale, tolerance, sampled = "no_slip", "m/s", 50, 1e-2, 1e-3, True
+    component, band_option, stage_points = "xd", "slip_tolerance", "no_slip"
+
+
+@register
+class Clearance(_PointRows):
+    """No ground penetration of free foot points (Eq. 20): ``y >= clearance * 4 s (1 - s)`` [m].
+
+    ``s`` runs from 0 to 1 over the stages in which the point is in the air,
+    so a swinging toe lifts off and lands at 0 and clears ``clearance`` at
+    mid-swing (a scuff would trip the replay); ``clearance = 0`` is the
+    paper's ``y >= 0``.
+    """
+
+    name, unit, order, scale, tolerance, sampled = "clearance", "m", 60, 1e-2, 1e-4, True
+    stage_points = "free"
+
+    def bounds(self):
+        pr = self.problem
+        rows, names = self._layout()
+        lows = np.empty(len(rows))
+        n_st = len(pr.stages)
+        for i, (n, point) in enumerate(zip(rows, names, strict=True)):
+            j = pr.samples.stage[n]
+            first = j
+            while first > 0 and point in pr.stages[first - 1].free:
+                first -= 1
+            last = j
+            while last < n_st - 1 and point in pr.stages[last + 1].free:
+                last += 1
+            s = (j - first + pr.samples.p[n] / pr.samples.per_stage) / (last - first + 1)
+            open_start = first == 0          # in the air before the motion starts: no lift-off here
+            open_end = last == n_st - 1
+            if open_start and open_end:
+                shape = 1.0
+            elif open_start:
+                shape = 1.0 - s ** 2
+            elif open_end:
+                shape = 1.0 - (1.0 - s) ** 2
+            else:
+                shape = 4.0 * s * (1.0 - s)
+            lows[i] = pr.options.clearance * shape
+        return lows, np.full(len(rows), np.inf)
+
+    def evaluate(self, ev):
+        rows, val, jac = self._values(ev, "y")
+        return TermValue(val, jac, rows)

@@ -1,0 +1,139 @@
+"""The cost terms (SPEC section 6): the paper's dynamic-stability measure and three regularizations.
+
+Each is a time integral ``sum_j sum_p w_p f(t_jp) dt_j`` over the samples
+(Eq. 15-16's quadrature, ``term.time_integral``) with a Gauss-Newton
+curvature for the solver; each is switched on by its weight option in
+``Options`` (0 = off).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.formulation.term import Term, TermValue, register, time_integral
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+
+
+@register
+class StabilityCost(Term):
+    """Dynamic-stability cost (Eq. 15-16): ``sum_j sum_p w_p f_DS(t_jp) dt_j``,
+    ``f_DS = (x_ZMP - xi_m)(x_ZMP - xi_M)`` [m^2 s]; negative inside the support."""
+
+    name, unit, kind = "stability", "m^2 s", "cost"
+    order = 10
+    weight_option = "stability_weight"
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        x, dx = ev.zmp.x, ev.zmp.dx
+        lo_x, lo_j, hi_x, hi_j = self.problem.support_bounds(ev)
+        f = (x - lo_x) * (x - hi_x)
+        slope = (2 * x - lo_x - hi_x)[:, None]
+        gq = slope * dx["q"] - (x - hi_x)[:, None] * lo_j - (x - lo_x)[:, None] * hi_j
+        return time_integral(ev, f, gq, slope * dx["qd"], slope * dx["qdd"])
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        """PSD curvature approximation ``sum 2 w dt grad(x_ZMP) grad(x_ZMP)^T`` (d2f/dx_ZMP^2 = 2)."""
+        pr = self.problem
+        dx = ev.zmp.dx
+        g = ev.chain(np.arange(len(pr.samples)), dx["q"], dx["qd"], dx["qdd"])
+        c = 2.0 * pr.samples.weight * ev.dt
+        return (g * c[:, None]).T @ g
+
+
+@register
+class SmoothnessCost(Term):
+    """Acceleration regularization ``sum_j sum_p w_p ||qdd(t_jp)||^2 dt_j`` [(rad/s^2)^2 s]."""
+
+    name, unit, kind = "smoothness", "rad^2/s^3", "cost"
+    order = 20
+    weight_option = "smoothness_weight"
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        return time_integral(ev, (ev.qdd ** 2).sum(axis=1), np.zeros_like(ev.q), None, 2.0 * ev.qdd)
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return coordinate_gauss_newton(ev, ev.basis.N2, ev.dqdd)
+
+
+@register
+class ComAccelerationCost(Term):
+    """Whole-body centre-of-mass acceleration ``sum_j sum_p w_p ||a_CoM(t_jp) / g||^2 dt_j`` [s].
+
+    By Newton, ``m a_CoM = F_ground + sum F_load + m g``, so the residual is
+    the ground reaction's departure from the static one,
+    ``r = (F_ground - F_static) / (m |g|)`` with both components (tangential,
+    normal) of the ground frame (Eq. 6-7 numerators and denominator).
+    """
+
+    name, unit, kind = "com_acceleration", "s", "cost"
+    order = 30
+    weight_option = "com_acceleration_weight"
+
+    def _residuals(self, ev: Evaluation):
+        pr = self.problem
+        static = pr.zmp_model.static_reaction(pr.body.mass)
+        z = ev.zmp
+        return ((z.tangential - static[0]) / pr.weight, z.dtangential), ((z.normal - static[1]) / pr.weight,
+                                                                       z.dnormal)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        parts = self._residuals(ev)
+        grads = [sum(2.0 * (r / self.problem.weight)[:, None] * d[k] for r, d in parts) for k in ("q", "qd", "qdd")]
+        return time_integral(ev, sum(r ** 2 for r, _ in parts), *grads)
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        """``sum 2 w dt grad(r) grad(r)^T`` over both residual components."""
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        c = 2.0 * pr.samples.weight * ev.dt
+        H = np.zeros((pr.layout.n, pr.layout.n))
+        for _, d in self._residuals(ev):
+            g = ev.chain(rows, d["q"], d["qd"], d["qdd"]) / pr.weight
+            H += (g * c[:, None]).T @ g
+        return H
+
+
+@register
+class PostureCost(Term):
+    """Distance from a reference motion ``sum_j sum_p w_p ||q(t_jp) - q_ref_jp||^2 dt_j`` [rad^2 s].
+
+    The reference is given per sample (stage, p), so it moves with the stages;
+    the term exists only when the problem has one.
+    """
+
+    name, unit, kind = "posture", "rad^2 s", "cost"
+    order = 40
+    weight_option = "posture_weight"
+
+    @classmethod
+    def applies(cls, problem) -> bool:
+        return problem.reference is not None
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        diff = ev.q - self.problem.reference
+        return time_integral(ev, (diff ** 2).sum(axis=1), 2.0 * diff)
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return coordinate_gauss_newton(ev, ev.basis.N, ev.dq)
+
+
+def coordinate_gauss_newton(ev: Evaluation, basis: np.ndarray, dcurve: np.ndarray) -> np.ndarray:
+    """``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = curve(t_n)`` (13 per sample).
+
+    ``J_n = [basis_n (x) I_13, d curve_n / d durations]``; exact for quadratic terms at fixed durations.
+    """
+    pr = ev.problem
+    lay = pr.layout
+    c = 2.0 * pr.samples.weight * ev.dt
+    nc, k = lay.n_ctrl, lay.n_coord
+    H = np.zeros((lay.n, lay.n))
+    H[:lay.n_ctrl_vars, :lay.n_ctrl_vars] = np.kron((basis * c[:, None]).T @ basis, np.eye(k))
+    cross = np.einsum("n,ni,nkd->ikd", c, basis, dcurve).reshape(nc * k, -1)
+    H[:lay.n_ctrl_vars, lay.n_ctrl_vars:] = cross
+    H[lay.n_ctrl_vars:, :lay.n_ctrl_vars] = cross.T
+    H[lay.n_ctrl_vars:, lay.n_ctrl_vars:] = np.einsum("n,nkd,nke->de", c, dcurve, dcurve)
+    return H

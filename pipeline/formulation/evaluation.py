@@ -1,0 +1,64 @@
+"""Everything one design vector implies (splines, ZMP, foot points), computed once and shared by all terms."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.bspline import basis_samples
+
+if TYPE_CHECKING:
+    from pipeline.formulation.problem import Problem
+
+
+class Evaluation:
+    """Everything one design vector implies, computed once and shared by all terms."""
+
+    def __init__(self, problem: Problem, x: np.ndarray) -> None:
+        self.x = np.array(x, float)
+        lay = problem.layout
+        self.ctrl, self.durations = lay.split(self.x)
+        self.knots, dknots = lay.knots(self.durations)
+        s = problem.samples
+        self.basis = basis_samples(self.knots, dknots, s.span, s.frac)
+        self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
+        self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
+        self.zmp = problem.zmp_model.evaluate(self.q, self.qd, self.qdd, derivatives=True)
+        self.points = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True,
+                                           points=problem.point_rows)
+        self.problem = problem
+        self.cost_cache = None
+        self.constraint_cache = None
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.basis.t
+
+    def point(self, name: str):
+        """(pos (n,2), vel (n,2), jac (n,2,13), dvel_dq (n,2,13)) of a named point."""
+        k = self.problem.point_slot[name]
+        p = self.points
+        return p.pos[:, k], p.vel[:, k], p.jac[:, k], p.dvel_dq[:, k]
+
+    def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
+              gqdd: np.ndarray | None = None) -> np.ndarray:
+        """Jacobian w.r.t. x of per-sample quantities from their gradients in (q, qd, qdd).
+
+        Parameters
+        ----------
+        rows : ndarray of int, shape (R,)
+            The sample of each quantity.
+        gq, gqd, gqdd : ndarray, shape (R, 13)
+            Gradients w.r.t. q, qd, qdd at that sample (None = zero).
+        """
+        b = self.basis
+        jc = gq[:, None, :] * b.N[rows][:, :, None]
+        jd = np.einsum("rk,rkd->rd", gq, self.dq[rows])
+        if gqd is not None:
+            jc += gqd[:, None, :] * b.N1[rows][:, :, None]
+            jd += np.einsum("rk,rkd->rd", gqd, self.dqd[rows])
+        if gqdd is not None:
+            jc += gqdd[:, None, :] * b.N2[rows][:, :, None]
+            jd += np.einsum("rk,rkd->rd", gqdd, self.dqdd[rows])
+        return np.concatenate([jc.reshape(len(rows), -1), jd], axis=1)

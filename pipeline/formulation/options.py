@@ -1,0 +1,102 @@
+"""Formulation options (scenario key ``formulation``): the choices that are not the paper's, with units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pipeline.formulation.term import Term
+
+CONSTRAINT_FORMS = ("per-sample", "integral")
+
+
+@dataclass(frozen=True)
+class Options:
+    """Formulation choices (scenario key ``formulation``), with units.
+
+    Attributes
+    ----------
+    spans_per_stage : int
+        B-spline spans per gait stage (1 = the paper's one span per stage).
+    constraint_form : str
+        ``per-sample`` (a constraint at every sample) or ``integral``
+        (the paper's Eq. 10: one ``sum max(h, 0)^2 dt = 0`` per constraint family).
+    stance_tolerance : float
+        Allowed |y| of a stance point at a sample [m]; 0 makes it an equality.
+    slip_tolerance : float
+        Allowed |x velocity| of a stance point at a sample [m/s]; 0 = equality.
+    zmp_margin : float
+        Required distance of the ZMP inside the base of support [m].
+    min_normal_force : float
+        Lower bound of the normal ground reaction, fraction of body weight.
+    clearance : float
+        Height foot points in the air must clear at mid-swing [m] (see ``Clearance``).
+    friction_use : float
+        Largest fraction of the scenario's friction coefficient the motion may
+        use: ``|F_t| <= friction_use * mu * F_n`` (the paper assumes enough
+        friction; a replay on real ground needs this).
+    stability_weight : float
+        Weight of the paper's dynamic-stability cost (Eq. 15-16).
+    smoothness_weight : float
+        Weight of the acceleration regularization ``sum ||qdd||^2 dt``
+        (makes the motion smooth; 0 = the paper's cost alone).
+    com_acceleration_weight : float
+        Weight of ``sum ||a_CoM / g||^2 dt`` (see ``ComAccelerationCost``):
+        keeps the whole body's centre of mass from being thrown about, which
+        the stability cost alone rewards under large loads (0 = off).
+    posture_weight : float
+        Weight of ``sum ||q - q_ref||^2 dt``, the distance from a reference
+        motion (the gait template of the initial guess) at each sample;
+        keeps the motion human-like (0 = off; needs a reference).
+    weights : dict
+        Weights of registered cost terms that have no field here (their
+        ``weight_option`` -> weight); absent ones take the term's
+        ``default_weight``.
+    """
+
+    spans_per_stage: int = 3
+    constraint_form: str = "per-sample"
+    stance_tolerance: float = 5e-4
+    slip_tolerance: float = 5e-3
+    zmp_margin: float = 0.02
+    min_normal_force: float = 0.3
+    clearance: float = 0.01
+    friction_use: float = 0.9
+    stability_weight: float = 1.0
+    smoothness_weight: float = 1e-5
+    com_acceleration_weight: float = 0.07
+    posture_weight: float = 0.1
+    weights: dict = field(default_factory=dict)
+
+    def weight_of(self, term: type[Term]) -> float:
+        """The weight of a cost term class: its field, else ``weights``, else its default."""
+        key = term.weight_option
+        if key in {f.name for f in fields(self)}:
+            return float(getattr(self, key))
+        return float(self.weights.get(key, term.default_weight))
+
+
+#: The scenario file's ``formulation`` keys: key -> (type, low, high); cost weights of the registry are added
+#: by ``formulation_keys``.
+OPTION_RANGES = {
+    "spans_per_stage": (int, 1, 8), "constraint_form": (str, None, None),
+    "stance_tolerance": (float, 0.0, 0.01), "slip_tolerance": (float, 0.0, 0.1),
+    "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
+    "clearance": (float, 0.0, 0.1), "friction_use": (float, 0.01, 1.0),
+}
+WEIGHT_RANGE = (float, 0.0, 1e6)
+
+
+def formulation_keys() -> dict:
+    """Every ``formulation`` key a scenario may set, with its type and range (the options and every cost weight)."""
+    from pipeline.formulation.term import terms
+
+    return {**OPTION_RANGES, **{cls.weight_option: WEIGHT_RANGE for cls in terms("cost")}}
+
+
+def options_from(formulation: dict) -> Options:
+    """``Options`` from a scenario's ``formulation`` mapping (fields by name, other cost weights in ``weights``)."""
+    known = {f.name for f in fields(Options)} - {"weights"}
+    return Options(**{k: v for k, v in formulation.items() if k in known},
+                   weights={k: v for k, v in formulation.items() if k not in known})

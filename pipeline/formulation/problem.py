@@ -1,0 +1,181 @@
+"""The NLP of one scenario (Eq. 8-21): samples, the registered terms, bounds, and their evaluation."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+import pipeline.formulation.boundary  # noqa: F401  (importing the term modules registers their terms)
+import pipeline.formulation.contact  # noqa: F401
+import pipeline.formulation.costs  # noqa: F401
+import pipeline.formulation.support  # noqa: F401
+from pipeline.formulation.evaluation import Evaluation
+from pipeline.formulation.integral import Integral
+from pipeline.formulation.layout import Layout, Samples, samples_per_stage
+from pipeline.formulation.options import CONSTRAINT_FORMS, Options
+from pipeline.formulation.term import NonFiniteError, Term, TermValue, terms
+from pipeline.kinematics import Kinematics
+from pipeline.stepping import stages
+from pipeline.zmp import ZMPModel
+
+if TYPE_CHECKING:
+    from pipeline.body import Body
+    from pipeline.scenario import Scenario
+
+
+class Problem:
+    """The NLP of one scenario: samples, terms, bounds, and their evaluation."""
+
+    def __init__(self, scenario: Scenario, body: Body | None = None, options: Options | None = None,
+                 reference: np.ndarray | None = None, families: tuple[str, ...] | None = None) -> None:
+        self.scenario = scenario
+        self.body = body or scenario.body()
+        self.options = options or Options()
+        if self.options.constraint_form not in CONSTRAINT_FORMS:
+            raise ValueError(f"constraint_form must be one of {CONSTRAINT_FORMS}, got {self.options.constraint_form!r}")
+        self.stages = stages(scenario.pattern)
+        self.layout = Layout(len(self.stages), self.options.spans_per_stage, self.body.n_coordinates)
+        self.samples = Samples.build(len(self.stages), self.options.spans_per_stage,
+                                     samples_per_stage(scenario.samples_per_stage, self.options.spans_per_stage))
+        self.kin = Kinematics(self.body)
+        #: body weight [N]
+        self.weight = self.body.weight
+        self.zmp_model = ZMPModel.on_slope(self.kin, scenario.slope, scenario.loads)
+        names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})
+        self.point_slot = {name: i for i, name in enumerate(names)}
+        self.point_rows = np.array([self.kin.index[name] for name in names], int)
+        feet = self.body.foot_points
+        self._trailing = [self.point_slot[feet[st.trailing]] for st in self.stages]
+        self._leading = [self.point_slot[feet[st.leading]] for st in self.stages]
+        self.reference = reference
+        self.costs: list[tuple[float, Term]] = []
+        for cls in terms("cost"):
+            weight = self.options.weight_of(cls)
+            if weight and cls.applies(self):
+                self.costs.append((weight, cls(self)))
+        self.constraints: list[Term] = []
+        for cls in terms("constraint"):
+            if not cls.applies(self) or (cls.sampled and families is not None and cls.name not in families):
+                continue
+            term = cls(self)
+            if cls.sampled and self.options.constraint_form == "integral":
+                term = Integral(self, term)
+            self.constraints.append(term)
+        self._cache: Evaluation | None = None
+        self._bounds_cache: dict = {}
+
+    # --- evaluation -----------------------------------------------------------------
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        """The shared evaluation at x (cached for the last x)."""
+        if self._cache is None or not np.array_equal(self._cache.x, x):
+            self._cache = Evaluation(self, x)
+        return self._cache
+
+    @property
+    def last_x(self) -> np.ndarray | None:
+        """The design vector evaluated last (None before any evaluation)."""
+        return None if self._cache is None else self._cache.x
+
+    def support_bounds(self, ev: Evaluation):
+        """``xi_m``, ``d xi_m / dq``, ``xi_M``, ``d xi_M / dq`` per sample (Eq. 13)."""
+        st = self.samples.stage
+        slot_lo = np.array(self._trailing)[st]
+        slot_hi = np.array(self._leading)[st]
+        n = np.arange(len(st))
+        p = ev.points
+        return p.pos[n, slot_lo, 0], p.jac[n, slot_lo, 0], p.pos[n, slot_hi, 0], p.jac[n, slot_hi, 0]
+
+    def cost(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Weighted total cost and its gradient (cached with the evaluation)."""
+        ev = self.evaluate(x)
+        if ev.cost_cache is not None:
+            return ev.cost_cache
+        total, grad = 0.0, np.zeros(self.layout.n)
+        for weight, term in self.costs:
+            tv = term.evaluate(ev)
+            self._check_finite(term.name, tv)
+            total += weight * float(tv.value[0])
+            grad += weight * tv.jac[0]
+        ev.cost_cache = (total, grad)
+        return total, grad
+
+    def cost_hessian(self, x: np.ndarray) -> np.ndarray:
+        """Gauss-Newton (PSD) approximation of the weighted cost's Hessian, shape (n, n)."""
+        ev = self.evaluate(x)
+        H = np.zeros((self.layout.n, self.layout.n))
+        for weight, term in self.costs:
+            H += weight * term.gauss_newton(ev)
+        return H
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on x: joint limits on control points (B-spline convex hull), stage durations."""
+        lay = self.layout
+        lo = np.tile(self.body.lower, lay.n_ctrl)
+        hi = np.tile(self.body.upper, lay.n_ctrl)
+        b = self.scenario.duration_bounds
+        dlo = np.array([b[st.support][0] for st in self.stages])
+        dhi = np.array([b[st.support][1] for st in self.stages])
+        return np.concatenate([lo, dlo]), np.concatenate([hi, dhi])
+
+    def constraint_values(self, x: np.ndarray):
+        """Per constraint term: (term, TermValue, lower, upper); cached with the evaluation."""
+        ev = self.evaluate(x)
+        if ev.constraint_cache is None:
+            values = [(t, t.evaluate(ev), *self._bounds_of(t)) for t in self.constraints]
+            for term, tv, _, _ in values:
+                self._check_finite(term.name, tv)
+            ev.constraint_cache = values
+        return ev.constraint_cache
+
+    def _check_finite(self, name: str, tv: TermValue) -> None:
+        """Raise NonFiniteError naming the term, stage and sample of the first NaN/Inf in a value or Jacobian."""
+        bad_rows = ~np.isfinite(tv.value) | ~np.all(np.isfinite(tv.jac), axis=1)
+        if not np.any(bad_rows):
+            return
+        row = int(np.argmax(bad_rows))
+        where = ""
+        if len(tv.rows):
+            sample = int(tv.rows[row])
+            stage = int(self.samples.stage[sample])
+            where = f" at stage {stage} ({self.stages[stage].kind}), sample {int(self.samples.p[sample])}"
+        what = "value" if not np.isfinite(tv.value[row]) else "derivative"
+        raise NonFiniteError(f"non-finite {what} in {name}{where}")
+
+    def _bounds_of(self, term: Term):
+        if term not in self._bounds_cache:
+            self._bounds_cache[term] = term.bounds()
+        return self._bounds_cache[term]
+
+    def violations(self, x: np.ndarray) -> dict[str, float]:
+        """Largest bound violation of each constraint family, in its unit; and of the bounds on x."""
+        out = {}
+        for term, tv, lo, hi in self.constraint_values(x):
+            out[term.name] = float(np.max(np.maximum(lo - tv.value, 0) + np.maximum(tv.value - hi, 0),
+                                          initial=0.0))
+        blo, bhi = self.bounds()
+        out["bounds"] = float(np.max(np.maximum(blo - x, 0) + np.maximum(x - bhi, 0), initial=0.0))
+        return out
+
+    def violations_by_stage(self, x: np.ndarray) -> dict[str, list[float]]:
+        """Largest violation of each constraint family in each stage, in its unit."""
+        out = {}
+        for term, tv, lo, hi in self.constraint_values(x):
+            v = np.maximum(lo - tv.value, 0) + np.maximum(tv.value - hi, 0)
+            stage = self.samples.stage[tv.rows]
+            per = np.zeros(self.layout.n_stages)
+            np.maximum.at(per, stage, v)
+            out[term.name] = per.tolist()
+        return out
+
+    def tolerances(self) -> dict[str, float]:
+        """Feasibility tolerance of each constraint family and of the bounds on x, in their units."""
+        return {**{t.name: t.tolerance for t in self.constraints}, "bounds": BOUNDS_TOLERANCE}
+
+    def units(self) -> dict[str, str]:
+        """Unit of each cost and constraint family's rows."""
+        return {**{t.name: t.unit for _, t in self.costs}, **{t.name: t.unit for t in self.constraints}}
+
+
+#: The bounds on x (joint limits, duration bounds) hold to this [rad, m or s].
+BOUNDS_TOLERANCE = 1e-9

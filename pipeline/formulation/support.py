@@ -1,0 +1,165 @@
+"""Support constraints (SPEC section 6): the ZMP inside the base of support, the ground pressing, friction.
+
+All three read the ground reaction of the modified ZMP model (Eq. 6-7) at
+each sample: its ZMP against the stage's base of support (Eq. 13, 18), its
+normal component (the denominator of Eq. 6) and its tangential component
+against the friction cone.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.formulation.term import Term, TermValue, register
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+
+
+#: Fraction of a stage over which the ZMP margin ramps up from 0 (see ``ZMPSupport``).
+MARGIN_RAMP = 0.25
+
+
+@register
+class ZMPSupport(Term):
+    """ZMP inside the base of support (Eq. 18), in moment form [m]:
+
+        (x_ZMP - xi_m - margin_m) F_n / W >= 0   and   (xi_M - x_ZMP - margin_M) F_n / W >= 0,
+
+    ``W`` the body weight.  With ``F_n > 0`` (``NormalForce``) these are the
+    paper's ``xi_m <= x_ZMP <= xi_M`` with margins; multiplied by the normal
+    reaction they are the ground moments about the support's edges, which
+    are free of the ZMP's division by ``F_n`` (Eq. 6).  Measured: a 525 N
+    push warm-started from the 500 N solution converged in 68 iterations in
+    this form and stalled in the ratio form; push-250 converged in 70
+    iterations instead of 106-145, push-500 directly instead of only by
+    load continuation.  The rows' unit is metres of ZMP at one body weight of normal
+    reaction.
+
+    At a stage change the ZMP passes over the point both supports share (the
+    leading point of one stage is the trailing point of the next), so the
+    margin of the trailing side ramps up from 0 over the first
+    ``MARGIN_RAMP`` of a stage and that of the leading side down to 0 over
+    its last ``MARGIN_RAMP``: ``margin * min(1, s / MARGIN_RAMP)`` and
+    ``margin * min(1, (1 - s) / MARGIN_RAMP)``, ``s`` the sample's position in
+    its stage (0..1).
+
+    The last sample of a stage and the first of the next are the same
+    instant, where ``x_ZMP <= shared`` and ``x_ZMP >= shared`` would be two
+    opposing inequalities with an empty interior: no constraint
+    qualification holds there, IPOPT's multipliers of such a pair can grow
+    without bound, and push-500 converged or stalled depending on rounding
+    (1 of 6 perturbed starts stalled).  They are one equality row instead
+    (``x_ZMP = shared``, the same feasible set); with it 8 of 8 perturbed
+    starts converged in 126-127 iterations.
+    """
+
+    name, unit = "zmp_support", "m"
+    order = 10
+    scale, tolerance, sampled = 0.01, 1e-4, True
+
+    def _mask(self):
+        """Rows kept of ``[lower side (n), upper side (n)]``, and which kept rows are equalities."""
+        pr = self.problem
+        s = pr.samples
+        n = len(s)
+        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1)
+        keep = np.concatenate([np.ones(n, bool), ~last])
+        equal = np.concatenate([s.repeat, np.zeros(n, bool)])[keep]
+        return keep, equal
+
+    def rows(self):
+        n = len(self.problem.samples)
+        keep, _ = self._mask()
+        return np.concatenate([np.arange(n), np.arange(n)])[keep]
+
+    def margins(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ramped margins of the trailing and the leading side at each sample [m], each (n,)."""
+        pr = self.problem
+        s = pr.samples.p / pr.samples.per_stage
+        m = pr.options.zmp_margin
+        return m * np.minimum(1.0, s / MARGIN_RAMP), m * np.minimum(1.0, (1.0 - s) / MARGIN_RAMP)
+
+    def bounds(self):
+        keep, equal = self._mask()
+        lo = np.zeros(int(keep.sum()))
+        return lo, np.where(equal, 0.0, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        rows = np.arange(len(pr.samples))
+        x, dx = ev.zmp.x, ev.zmp.dx
+        fn = (ev.zmp.normal / pr.weight)[:, None]
+        dfn = {k: v / pr.weight for k, v in ev.zmp.dnormal.items()}
+        lo_x, lo_j, hi_x, hi_j = pr.support_bounds(ev)
+        m_lo, m_hi = self.margins()
+        behind, ahead = x - lo_x - m_lo, hi_x - x - m_hi            # distances inside [m]
+        b, a = behind[:, None], ahead[:, None]
+        above = ev.chain(rows, (dx["q"] - lo_j) * fn + b * dfn["q"], dx["qd"] * fn + b * dfn["qd"],
+                         dx["qdd"] * fn + b * dfn["qdd"])
+        below = ev.chain(rows, (hi_j - dx["q"]) * fn + a * dfn["q"], -dx["qd"] * fn + a * dfn["qd"],
+                         -dx["qdd"] * fn + a * dfn["qdd"])
+        keep, _ = self._mask()
+        value = np.concatenate([behind * fn[:, 0], ahead * fn[:, 0]])
+        return TermValue(value[keep], np.vstack([above, below])[keep], self.rows())
+
+
+@register
+class NormalForce(Term):
+    """Positive normal ground reaction (Eq. 6 denominator): ``F_n >= min_normal_force m g`` [N].
+
+    One row per instant (a stage change's two samples are one instant: a
+    second, identical row would make the constraint Jacobian rank-deficient).
+    """
+
+    name, unit = "normal_force", "N"
+    order = 20
+    scale, tolerance, sampled = 100.0, 1.0, True
+
+    def rows(self):
+        return np.flatnonzero(~self.problem.samples.repeat)
+
+    def bounds(self):
+        pr = self.problem
+        n = len(self.rows())
+        return np.full(n, pr.options.min_normal_force * pr.weight), np.full(n, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        d = ev.zmp.dnormal
+        rows = self.rows()
+        return TermValue(ev.zmp.normal[rows], ev.chain(rows, d["q"][rows], d["qd"][rows], d["qdd"][rows]), rows)
+
+
+@register
+class Friction(Term):
+    """Friction cone of the total ground reaction: ``mu' F_n - F_t >= 0`` and ``mu' F_n + F_t >= 0`` [N],
+    with ``mu' = friction_use * mu``; one pair of rows per instant (as ``NormalForce``)."""
+
+    name, unit = "friction", "N"
+    order = 30
+    scale, tolerance, sampled = 100.0, 1.0, True
+
+    def _instants(self) -> np.ndarray:
+        return np.flatnonzero(~self.problem.samples.repeat)
+
+    def rows(self):
+        one = self._instants()
+        return np.concatenate([one, one])
+
+    def bounds(self):
+        m = len(self.rows())
+        return np.zeros(m), np.full(m, np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        pr = self.problem
+        mu = pr.options.friction_use * pr.scenario.friction
+        rows = self._instants()
+        z = ev.zmp
+        dn = {k: v[rows] for k, v in z.dnormal.items()}
+        dt = {k: v[rows] for k, v in z.dtangential.items()}
+        plus = ev.chain(rows, mu * dn["q"] - dt["q"], mu * dn["qd"] - dt["qd"], mu * dn["qdd"] - dt["qdd"])
+        minus = ev.chain(rows, mu * dn["q"] + dt["q"], mu * dn["qd"] + dt["qd"], mu * dn["qdd"] + dt["qdd"])
+        fn, ft = z.normal[rows], z.tangential[rows]
+        return TermValue(np.concatenate([mu * fn - ft, mu * fn + ft]), np.vstack([plus, minus]), self.rows())

@@ -1,0 +1,134 @@
+"""The contract every cost and constraint term keeps, and the one registry of terms (SPEC section 6).
+
+A term computes its value and its Jacobian with respect to the design vector
+from one shared ``Evaluation`` and declares everything the rest of the
+program needs to know about it: its name and unit, whether it is a cost or a
+constraint, the scale the solver divides its rows by, the violation it
+tolerates, which samples its rows belong to and whether a row couples all of
+them (``dense``), its bounds (constraints), its Gauss-Newton curvature and
+the weight option that switches it on (costs).  ``register`` adds a class to
+``REGISTRY``: the problem, the solver's scaling and feasibility test, the
+result files, the scenario schema and the derivative tests all read it.
+Adding a term = one class with ``@register``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+    from pipeline.formulation.problem import Problem
+
+
+@dataclass
+class TermValue:
+    """A term's value, Jacobian (w.r.t. x) and, for constraints, the sample of each row."""
+
+    value: np.ndarray
+    jac: np.ndarray
+    rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+
+class NonFiniteError(ArithmeticError):
+    """A NaN or Inf in a term's value or derivative; the message says which term, stage and sample."""
+
+
+class Term:
+    """Base class of every term.
+
+    Class attributes
+    ----------------
+    name, unit : str
+        The family's name (in result files and logs) and the unit of its rows.
+    kind : str
+        ``"constraint"`` or ``"cost"``.
+    scale : float
+        Constraints: the solver divides the rows by this [unit], so that one
+        scaled unit is about equally hard in every family.
+    tolerance : float
+        Constraints: a violation up to this [unit] counts as feasible.
+    dense : bool
+        A row depends on every control point (not only its sample's four).
+    sampled : bool
+        A per-sample family: ``families`` may select it, and
+        ``constraint_form: integral`` aggregates it (Eq. 10).
+    weight_option, default_weight : str, float
+        Costs: the ``formulation`` key of the term's weight, and its value
+        when ``Options`` has no such field.
+    order : int
+        Position among the terms of its kind: the report order of the
+        constraints, the summation order of the costs.
+    """
+
+    name = "term"
+    unit = ""
+    kind = "constraint"
+    scale = 1.0
+    tolerance = 1e-6
+    dense = False
+    sampled = False
+    weight_option: str | None = None
+    default_weight = 0.0
+    order = 100
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+
+    @classmethod
+    def applies(cls, problem: Problem) -> bool:
+        """Whether the problem has this term at all (e.g. a fixed total time only when the scenario fixes it)."""
+        return True
+
+    def rows(self) -> np.ndarray:
+        """The sample of each row (constraints)."""
+        return np.zeros(0, int)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``lower <= g(x) <= upper`` per row (constraints)."""
+        raise NotImplementedError
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        raise NotImplementedError
+
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        """A positive semi-definite approximation of the cost's Hessian, shape (n, n) (costs)."""
+        raise NotImplementedError
+
+
+#: Every term class by name (``terms`` gives them in their ``order``).
+REGISTRY: dict[str, type[Term]] = {}
+
+
+def register(cls: type[Term]) -> type[Term]:
+    """Class decorator: add a term class to ``REGISTRY`` (its name must be new)."""
+    if cls.name in REGISTRY and REGISTRY[cls.name] is not cls:
+        raise ValueError(f"a term named {cls.name!r} is already registered")
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def terms(kind: str) -> list[type[Term]]:
+    """The registered classes of one kind (``"cost"`` or ``"constraint"``), in their ``order``."""
+    return sorted((cls for cls in REGISTRY.values() if cls.kind == kind), key=lambda cls: cls.order)
+
+
+def time_integral(ev: Evaluation, f: np.ndarray, grad_q: np.ndarray, grad_qd: np.ndarray | None = None,
+                  grad_qdd: np.ndarray | None = None) -> TermValue:
+    """``sum_j sum_p w_p f(t_jp) dt_j`` (Eq. 15-16's quadrature) and its gradient w.r.t. x.
+
+    ``f`` (n,) per sample and its gradients w.r.t. q, qd, qdd (n, 13); the
+    durations enter through ``dt_j = d_j / n_s`` (and through the sample
+    times, via the gradients).
+    """
+    pr = ev.problem
+    rows = np.arange(len(pr.samples))
+    w = (pr.samples.weight * ev.dt)[:, None]
+    jac = ev.chain(rows, grad_q * w, None if grad_qd is None else grad_qd * w,
+                   None if grad_qdd is None else grad_qdd * w).sum(axis=0)
+    jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * f,
+                                               minlength=pr.layout.n_stages) / pr.samples.per_stage
+    return TermValue(np.array([(pr.samples.weight * ev.dt) @ f]), jac[None, :])

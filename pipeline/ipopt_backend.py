@@ -1,0 +1,173 @@
+"""The IPOPT backend (cyipopt): sparse Jacobians, a damped Gauss-Newton Hessian, acceptable-stop options.
+
+``solve.solve`` calls ``run_ipopt`` with the scaled problem and its tracker
+(best point, progress log, stall rule).  The sparsity of the constraint
+Jacobian comes from ``_structure``: a row touches its own sample's 4 control
+points and the durations, unless its term says ``dense``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.formulation import Problem
+
+
+class BackendUnavailable(RuntimeError):
+    """The chosen optimizer is not installed."""
+
+
+#: Levenberg-Marquardt damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal
+#: entry, adapted during an IPOPT solve (``_Damping``): it starts at and never goes below the floor, grows
+#: tenfold (up to the cap) when the line search cuts a step below ``DAMPING_CUT`` and falls tenfold after
+#: ``DAMPING_GOOD`` full steps in a row.  The Hessian lacks the constraints' curvature: undamped, IPOPT took
+#: wandering steps; a fixed 1e-5 (the largest diagonal, of the acceleration terms, is ~1e5 times the median)
+#: damped most directions so much that push-500 crawled to an "acceptable" stop whose cost depended on the
+#: rounding (0.86-0.93 over 6 starts); a fixed 1e-7 did not converge on push-500, a fixed 1e-6 not on
+#: push-550 or a 75 kg push-500.  Adapted, all of them and the five built-ins converge directly.
+HESSIAN_DAMPING = (1e-6, 1e-4)
+DAMPING_CUT = 0.1
+DAMPING_GOOD = 3
+
+
+def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
+    """Sparsity of the constraint Jacobian: a sample's rows touch its 4 control points and the durations."""
+    lay = problem.layout
+    spans = problem.samples.span
+    dur = np.arange(lay.n_ctrl_vars, lay.n)
+    rows, cols, blocks, offset = [], [], [], 0
+    for term in problem.constraints:
+        term_rows = term.rows()
+        dense = term.dense
+        for r, sample in enumerate(term_rows):
+            if dense:
+                c = np.arange(lay.n)
+            else:
+                first = spans[sample] - 3
+                c = np.concatenate([np.arange(first * lay.n_coord, (first + 4) * lay.n_coord), dur])
+            rows.append(np.full(len(c), offset + r))
+            cols.append(c)
+        blocks.append((term, offset, len(term_rows)))
+        offset += len(term_rows)
+    return np.concatenate(rows), np.concatenate(cols), blocks
+
+
+def _hessian_structure(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Lower-triangle sparsity of the cost Hessian: control points within the cubic's support
+    (index distance <= 3) couple; the durations couple with everything."""
+    lay = problem.layout
+    idx = np.arange(lay.n)
+    ctrl_of = np.where(idx < lay.n_ctrl_vars, idx // lay.n_coord, -100)
+    rows, cols = np.tril_indices(lay.n)
+    is_dur = (rows >= lay.n_ctrl_vars) | (cols >= lay.n_ctrl_vars)
+    keep = is_dur | (np.abs(ctrl_of[rows] - ctrl_of[cols]) <= 3)
+    return rows[keep], cols[keep]
+
+
+class _Damping:
+    """The adapted Hessian damping of one IPOPT solve (see ``HESSIAN_DAMPING``)."""
+
+    def __init__(self) -> None:
+        self.floor, self.cap = HESSIAN_DAMPING
+        self.value, self.full_steps = self.floor, 0
+
+    def update(self, alpha_primal: float) -> None:
+        """After an iteration whose primal step length was ``alpha_primal`` (1 = the full step)."""
+        if alpha_primal < DAMPING_CUT:
+            self.value, self.full_steps = min(10.0 * self.value, self.cap), 0
+        elif alpha_primal >= 1.0 - 1e-9:
+            self.full_steps += 1
+            if self.full_steps >= DAMPING_GOOD:
+                self.value, self.full_steps = max(0.1 * self.value, self.floor), 0
+        else:
+            self.full_steps = 0
+
+
+#: IPOPT's "acceptable" termination, and the strict one of ``solve(strict=True)``.  The kinematic phase
+#: stopped at the loose level ended where its path happened to be, and the full phase started there reached
+#: one of two local optima of push-500 depending on the rounding (costs 0.842 and 0.883 over 7 starts);
+#: stopped at the strict level, all starts reach the same point (spread 1e-9).  Without any acceptable
+#: stop the same held, but a hopeless template ran to the iteration limit (push-5000: 500 iterations).
+ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_viol_tol": 5e-3,
+              "acceptable_obj_change_tol": 1e-3}
+ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
+
+
+def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False):
+    """Solve the scaled NLP ``nlp`` (``solve._Scaled``) with IPOPT; the backend contract of ``solve.solve``."""
+    try:
+        import cyipopt
+    except ImportError:
+        raise BackendUnavailable("the ipopt backend needs cyipopt: pip install cyipopt-wheels "
+                                 "(or choose --backend scipy-slsqp)") from None
+
+    problem = nlp.problem
+    rows, cols, blocks = _structure(problem)
+    cl, cu, scale = [], [], []
+    for term, _, _ in blocks:
+        tlo, thi = term.bounds()
+        s = term.scale
+        cl.append(tlo / s)
+        cu.append(thi / s)
+        scale.append(np.full(len(tlo), s))
+    cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
+    count = [0]
+    tril = _hessian_structure(problem)
+    damping = _Damping()
+
+    class _NLP:
+        @tracker.guard
+        def objective(self, x):
+            return nlp.f(x)[0]
+
+        @tracker.guard
+        def gradient(self, x):
+            return nlp.f(x)[1]
+
+        @tracker.guard
+        def constraints(self, x):
+            return np.concatenate([tv.value for _, tv, _, _ in problem.constraint_values(x)]) / scale
+
+        @tracker.guard
+        def jacobian(self, x):
+            jac = np.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)])
+            return jac[rows, cols] / scale[rows]
+
+        def jacobianstructure(self):
+            return rows, cols
+
+        def hessianstructure(self):
+            return tril
+
+        def hessian(self, x, lagrange, obj_factor):
+            H = nlp.f_scale * problem.cost_hessian(x)
+            H[np.diag_indices_from(H)] += damping.value * np.abs(np.diag(H)).max()
+            return obj_factor * H[tril]
+
+        def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                         regularization_size, alpha_du, alpha_pr, ls_trials):
+            count[0] = iter_count
+            if iter_count > 0:
+                damping.update(alpha_pr)
+            if problem.last_x is not None and iter_count > 0:
+                tracker.visit(problem.last_x, iter_count)
+            return not tracker.stop
+
+    big = 1e19
+    solver = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=_NLP(),
+                             lb=np.where(np.isfinite(lo), lo, -big), ub=np.where(np.isfinite(hi), hi, big),
+                             cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
+    options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
+               "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
+               "bound_relax_factor": 0.0, "sb": "yes"}
+    options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
+    for key, value in options.items():
+        solver.add_option(key, value)
+    x, info = solver.solve(np.asarray(x0, float))
+    status = info["status"]
+    tracker.visit(x, count[0])
+    ok = status in (0, 1)
+    if status == 5 and tracker.stalled is None and tracker.numerical is None:    # user requested stop (SIGINT)
+        tracker.interrupted = True
+    return x, ok, count[0], info["status_msg"].decode() if isinstance(info["status_msg"], bytes) \
+        else str(info["status_msg"]), status == -1

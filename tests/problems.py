@@ -1,0 +1,63 @@
+"""Shared problem builders of the tests: a small problem on which every term is non-trivial, and a
+derivative case per registered term (used by test_derivatives, test_formulation and test_registry)."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+
+@functools.lru_cache(maxsize=4)
+def small_problem(form: str = "per-sample"):
+    """A 4-stage problem with a load and a slope, so that every term is non-trivial.
+
+    Its 1.6 s keep the random points near the initial guess away from a vanishing normal reaction,
+    where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
+    """
+    from pipeline.formulation import Options
+    from pipeline.predict import build_problem
+    from pipeline.scenario import parse_scenario
+
+    doc = {"name": "small", "ground": {"slope": 0.1},
+           "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
+           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.6},
+           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
+                        {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
+           "samples_per_stage": 4,
+           "formulation": {"spans_per_stage": 2, "constraint_form": form}}
+    problem, x0, _ = build_problem(parse_scenario(doc, "inline"))
+    assert isinstance(problem.options, Options)
+    return problem, x0
+
+
+def formulation_case(term_name: str, form: str = "per-sample"):
+    def build(rng, body, kin):
+        problem, x0 = small_problem(form)
+        problem._cache = None
+        x = x0 + rng.normal(0.0, 0.01, x0.shape)
+        lay = problem.layout
+        x[lay.n_ctrl_vars:] = x0[lay.n_ctrl_vars:] * rng.uniform(0.9, 1.1, lay.n_stages)
+        terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
+        if term_name == "cost":
+            return (lambda z: np.array([problem.cost(z)[0]]), lambda z: problem.cost(z)[1][None, :], x)
+        term = terms[term_name]
+
+        def fun(z):
+            return term.evaluate(problem.evaluate(z)).value
+
+        def jac(z):
+            return term.evaluate(problem.evaluate(z)).jac
+
+        return fun, jac, x
+    return build
+
+
+def formulation_cases() -> dict:
+    """A derivative case per registered term (pipeline.formulation.REGISTRY), its integral form, and the cost."""
+    from pipeline.formulation import terms
+
+    cases = {f"formulation.{cls.name}": formulation_case(cls.name) for cls in terms("cost") + terms("constraint")}
+    cases |= {f"formulation.{cls.name}_integral": formulation_case(f"{cls.name}_integral", "integral")
+              for cls in terms("constraint") if cls.sampled}
+    return cases | {"formulation.cost": formulation_case("cost")}
