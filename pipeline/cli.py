@@ -263,7 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
     p.set_defaults(run=_cmd_validate)
 
-    p = sub.add_parser("report", help="draw frames.png, zmp.png, joints.png and torques.png into a directory")
+    p = sub.add_parser("report", help="draw frames.png, zmp.png, joints.png, torques.png and realism.png")
     p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
     p.set_defaults(run=_cmd_report)
 

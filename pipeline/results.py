@@ -59,6 +59,7 @@ def scenario_dict(scenario) -> dict:
     d["loads"] = [asdict(ld) for ld in scenario.loads]
     d["boundary"] = [asdict(bc) for bc in scenario.boundary]
     d["pattern"] = list(scenario.pattern)
+    d["boundary_states"] = list(scenario.boundary_states)
     d["duration_bounds"] = {k: list(v) for k, v in scenario.duration_bounds.items()}
     return d
 
@@ -211,6 +212,8 @@ def write_results(prediction, out_dir) -> dict:
 
     The MuJoCo model beside them (model.xml) is the physics package's: ``validate.mjcf.write_run``.
     """
+    from pipeline.motion import Motion
+    from pipeline.realism import realism
     from pipeline.torques import plan_torques
 
     out = Path(out_dir)
@@ -251,6 +254,7 @@ def write_results(prediction, out_dir) -> dict:
         "between_samples": between_samples(problem, ev),
         "diagnosis": causes,
         "statics": None if prediction.statics is None else prediction.statics.as_dict(),
+        "realism": realism(Motion.of_solution(problem, res.x), problem.kin, problem.zmp_model),
         "binding": [] if res.converged or diagnosed else binding_limits(problem, res.x),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},
         "formulation": asdict(problem.options),

@@ -15,10 +15,19 @@ optional; defaults in brackets)::
     boundary:
       - {point: l_toe, at: start, x: 0.0}
       - {point: l_toe, at: end, x: 2.0}                     # x, y or both [m]
+    boundary_states: {start: steady, end: steady}           # free, rest or the pair steady [see below]
     samples_per_stage: 10                                   # [10]
     optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}
     formulation: {spans_per_stage: 3, posture_weight: 0.1}  # see pipeline.formulation.Options
     validation: {cop_zmp_rms_m: 0.02}                       # thresholds of gaitzmp validate
+
+``boundary_states`` says what the task is at each end: ``free`` (the paper's:
+only the ``boundary`` points are fixed), ``rest`` (zero velocity: stand, then
+walk; walk, then stand) or, as a pair, ``steady`` (a periodic gait: the end
+state is the start state advanced by the stride; the mirrored one, left and
+right swapped, when the pattern ends in the mirror of its first stage). Absent,
+it is ``steady`` where the pattern allows it (its last stage is its first or
+that stage's mirror) and ``free`` where it does not.
 """
 
 from __future__ import annotations
@@ -36,6 +45,9 @@ from pipeline.zmp import AppliedLoad
 STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
 NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
+#: Task states at the ends of a motion (``boundary_states``) and the mirror of each stage.
+BOUNDARY_STATES = ("free", "rest", "steady")
+MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS"}
 #: Checks of ``gaitzmp validate`` and their default thresholds (models/validation.yaml, data shared with
 #: validate/compare.py); a scenario's ``validation`` section overrides them.
 VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
@@ -68,6 +80,7 @@ class Scenario:
     duration_bounds: dict = field(default_factory=dict)
     total_time: float | None = None
     boundary: tuple[BoundaryCondition, ...] = ()
+    boundary_states: tuple[str, str] = ("free", "free")
     samples_per_stage: int = 10
     optimizer: dict = field(default_factory=dict)
     formulation: dict = field(default_factory=dict)
@@ -106,7 +119,7 @@ def load_scenario(name_or_path: str) -> Scenario:
 def parse_scenario(doc: object, source: str) -> Scenario:
     """Validate a parsed scenario document and resolve its defaults."""
     r = Reader(source)
-    top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary",
+    top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary", "boundary_states",
                               "samples_per_stage", "optimizer", "formulation", "validation"},
                     {"name", "stepping", "boundary"})
     name = r.string(top["name"], "name")
@@ -128,6 +141,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     pattern, bounds, total = _parse_stepping(r, top["stepping"])
     boundary = tuple(_parse_boundary(r, item, f"boundary[{i}]", body)
                      for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
+    states = _parse_states(r, top.get("boundary_states"), pattern)
     samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, 100)
     opt = r.mapping(top.get("optimizer", {}), "optimizer", {"backend", "max_iterations", "tolerance"})
     optimizer = {"backend": r.string(opt.get("backend", BACKENDS[0]), "optimizer.backend", list(BACKENDS)),
@@ -138,8 +152,28 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     validation = _parse_validation(r, top.get("validation", {}))
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
-                    total_time=total, boundary=boundary, samples_per_stage=samples, optimizer=optimizer,
-                    formulation=formulation, validation=validation)
+                    total_time=total, boundary=boundary, boundary_states=states, samples_per_stage=samples,
+                    optimizer=optimizer, formulation=formulation, validation=validation)
+
+
+def periodic(pattern) -> bool:
+    """Whether a pattern can be one period of a gait: its last stage is its first or that stage's mirror."""
+    return len(pattern) > 1 and pattern[-1] in (pattern[0], MIRROR_STAGE[pattern[0]])
+
+
+def _parse_states(r: Reader, doc: object, pattern) -> tuple[str, str]:
+    """``boundary_states`` resolved: absent = steady where the pattern allows it, else free."""
+    if doc is None:
+        return ("steady", "steady") if periodic(pattern) else ("free", "free")
+    d = r.mapping(doc, "boundary_states", {"start", "end"}, {"start", "end"})
+    start, end = (r.string(d[k], f"boundary_states.{k}", list(BOUNDARY_STATES)) for k in ("start", "end"))
+    if (start == "steady") != (end == "steady"):
+        raise r.fail("boundary_states", f"steady is a pair (the end state is the start state advanced by the "
+                     f"stride); got start {start}, end {end}")
+    if start == "steady" and not periodic(pattern):
+        raise r.fail("boundary_states", f"steady needs a pattern whose last stage is its first or that stage's "
+                     f"mirror; got {pattern[0]} ... {pattern[-1]} (use free or rest)")
+    return start, end
 
 
 def _parse_validation(r: Reader, doc: object) -> dict:
@@ -240,7 +274,8 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
     """A Scenario from its resolved form (``result.json``'s ``scenario``), checked like a scenario file."""
     r = Reader(source)
     keys = {f for f in Scenario.__dataclass_fields__}
-    doc = r.mapping(d, "scenario", keys, keys - {"source", "validation"})
+    # boundary_states: result files written before it existed had free ends
+    doc = r.mapping(d, "scenario", keys, keys - {"source", "validation", "boundary_states"})
     loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"])
                   for ld in r.sequence(doc["loads"], "scenario.loads"))
     boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
@@ -249,5 +284,6 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
                     loads=loads, pattern=tuple(doc["pattern"]),
                     duration_bounds={k: tuple(v) for k, v in doc["duration_bounds"].items()},
                     total_time=doc["total_time"], boundary=boundary,
+                    boundary_states=tuple(doc.get("boundary_states", ("free", "free"))),
                     samples_per_stage=int(doc["samples_per_stage"]), optimizer=dict(doc["optimizer"]),
                     formulation=dict(doc["formulation"]), validation=dict(doc.get("validation", {})))

@@ -10,9 +10,10 @@ import numpy as np
 
 @functools.lru_cache(maxsize=4)
 def small_problem(form: str = "per-sample"):
-    """A 4-stage problem with a load and a slope, so that every term is non-trivial.
+    """A 7-stage problem with a load and a slope, so that every term is non-trivial; its pattern ends in
+    the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
 
-    Its 1.6 s keep the random points near the initial guess away from a vanishing normal reaction,
+    Its 2.6 s keep the random points near the initial guess away from a vanishing normal reaction,
     where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
     """
     from pipeline.formulation import Options
@@ -21,7 +22,7 @@ def small_problem(form: str = "per-sample"):
 
     doc = {"name": "small", "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
-           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS"], "total_time": 1.6},
+           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"], "total_time": 2.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
            "samples_per_stage": 4,

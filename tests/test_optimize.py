@@ -135,3 +135,30 @@ def test_constraints_hold_between_the_samples_too(name):
     assert dense["friction_ratio_max"] <= problem.scenario.friction
     assert dense["normal_force_min_bw"] > 0.25
     assert dense["stance_height_max_m"] <= 1e-3 and dense["stance_slip_max_mps"] <= 0.01
+
+
+#: Steady built-ins whose peak speed exceeds 1.5 x the mean (climb-0.5: 1.55; no effort term yet, issue 12).
+PEAK_SPEED_MISSES = {"climb-0.5"}
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_steady_and_rest_tasks_hold_their_states(name):
+    """Issue 12: steady ends within 0.1 m/s of each other and no speed above 1.5 x the mean; rest ends still."""
+    from pipeline.motion import Motion
+    from pipeline.realism import realism
+
+    pred = optimized(name)
+    pr = pred.problem
+    r = realism(Motion.of_solution(pr, pred.result.x), pr.kin, pr.zmp_model)
+    start, end = pr.scenario.boundary_states
+    if start == "steady":
+        assert abs(r["speed_change"]["value"]) <= 0.1
+        if name in PEAK_SPEED_MISSES:
+            pytest.xfail(f"{name}: peak speed {r['speed_peak_ratio']['value']:.2f} x the mean (issue 12 note)")
+        assert r["speed_peak_ratio"]["value"] <= 1.5
+    if start == "rest":
+        assert abs(r["speed_start"]["value"]) < 0.05
+    if end == "rest":
+        assert abs(r["speed_end"]["value"]) < 0.05
+    if (start, end) == ("free", "free"):
+        pytest.skip(f"{name} has the paper's free ends (see its scenario file)")

@@ -70,7 +70,8 @@ def test_render_writes_video_frames_that_are_not_blank(push_run, tmp_path, suffi
     frames = [np.asarray(f) for f in imageio.get_reader(out)]
     assert len(frames) == info["frames"] >= 8
     assert all(f[..., :3].std() > 5.0 for f in frames)                 # not blank
-    assert np.abs(frames[0].astype(float) - frames[-1].astype(float)).mean() > 1.0   # the body moved
+    # the body moved (not first vs last: a steady gait ends in its start pose, the camera following it)
+    assert max(np.abs(frames[0].astype(float) - f.astype(float)).mean() for f in frames) > 1.0
     assert not list(tmp_path.glob(".*partial*"))
 
 

@@ -16,5 +16,6 @@ boundary:
   - {point: l_hand, at: start, x: 0.4, y: 0.8}
   - {point: r_hand, at: end, x: 2.4, y: 1.0}
   - {point: l_hand, at: end, x: 2.4, y: 1.0}
+boundary_states: {start: rest, end: rest}   # standing at the table, then standing at the delivery point
 samples_per_stage: 10
 optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}

@@ -70,3 +70,76 @@ class TotalTime(Term):
         jac = np.zeros((1, lay.n))
         jac[0, lay.n_ctrl_vars:] = 1.0
         return TermValue(np.array([ev.durations.sum()]), jac, self.rows())
+
+
+def mirrored(coordinates) -> list[int]:
+    """For each coordinate, the index of its mirror (``r_*`` <-> ``l_*``; others themselves)."""
+    index = {c: i for i, c in enumerate(coordinates)}
+    swap = {"r_": "l_", "l_": "r_"}
+    return [index.get(swap[c[:2]] + c[2:], i) if c[:2] in swap else i for i, c in enumerate(coordinates)]
+
+
+@register
+class TaskStates(Term):
+    """The task's states at the ends (scenario ``boundary_states``) [m, rad, m/s, rad/s]:
+
+    ``rest``: ``qd = 0`` at that end (13 rows); ``steady`` (a pair): the end
+    state is the start state advanced by the stride, ``q_c(T) = q_m(c)(0)``
+    for every coordinate but ``pelvis_x`` and ``qd_c(T) = qd_m(c)(0)`` for
+    all, ``m`` the mirror (left and right swapped) when the pattern ends in
+    the mirror of its first stage, else the identity.  ``free`` adds nothing.
+    Each row couples the first and the last sample (``dense``).
+    """
+
+    name, unit, order = "task_states", "m, rad, m/s or rad/s", 75
+    scale, tolerance, dense = 1e-3, 1e-4, True
+
+    @classmethod
+    def applies(cls, problem) -> bool:
+        return tuple(problem.scenario.boundary_states) != ("free", "free")
+
+    def _items(self):
+        """Rows as (end sample, end coordinate, 'q' or 'qd', start coordinate or None)."""
+        pr = self.problem
+        sc, body = pr.scenario, pr.body
+        n, k = len(pr.samples), body.n_coordinates
+        start, end = sc.boundary_states
+        items = []
+        if start == "steady":
+            mirror = sc.pattern[-1] != sc.pattern[0]
+            m = mirrored(body.coordinates) if mirror else list(range(k))
+            skip = body.coordinate_index("pelvis_x")
+            items += [(n - 1, c, "q", m[c]) for c in range(k) if c != skip]
+            items += [(n - 1, c, "qd", m[c]) for c in range(k)]
+        if start == "rest":
+            items += [(0, c, "qd", None) for c in range(k)]
+        if end == "rest":
+            items += [(n - 1, c, "qd", None) for c in range(k)]
+        return items
+
+    def rows(self):
+        return np.array([row for row, *_ in self._items()], int)
+
+    def bounds(self):
+        m = len(self._items())
+        return np.zeros(m), np.zeros(m)
+
+    def evaluate(self, ev):
+        items = self._items()
+        k = ev.q.shape[1]
+        val = np.empty(len(items))
+        jac = np.zeros((len(items), self.problem.layout.n))
+        for i, (row, c, what, other) in enumerate(items):
+            g = np.zeros((1, k))
+            g[0, c] = 1.0
+            here = np.array([row])
+            state = ev.q if what == "q" else ev.qd
+            val[i] = state[row, c]
+            jac[i] = (ev.chain(here, g, None) if what == "q" else ev.chain(here, np.zeros((1, k)), g))[0]
+            if other is not None:
+                g0 = np.zeros((1, k))
+                g0[0, other] = 1.0
+                first = np.array([0])
+                val[i] -= state[0, other]
+                jac[i] -= (ev.chain(first, g0, None) if what == "q" else ev.chain(first, np.zeros((1, k)), g0))[0]
+        return TermValue(val, jac, self.rows())

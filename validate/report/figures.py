@@ -159,8 +159,35 @@ def series_figure(motion, t, columns: dict[str, np.ndarray], ylabel: str, title:
     _save(fig, path)
 
 
+def realism_figure(motion, figures: dict, path: Path) -> None:
+    """realism.png: each realism figure (``pipeline.realism``) against its normative range.
+
+    One row per figure with a range: the range is the grey band mapped to
+    [0, 1] on that row's own scale, the value a dot (red when outside),
+    written beside it in its unit.
+    """
+    import matplotlib.pyplot as plt
+
+    rows = [(name, f) for name, f in figures.items() if f["range"] is not None]
+    fig, ax = plt.subplots(figsize=(9, 0.32 * len(rows) + 1.2))
+    for k, (_, f) in enumerate(rows):
+        lo, hi = f["range"]
+        x = (f["value"] - lo) / (hi - lo) if np.isfinite(f["value"]) else np.nan
+        ax.barh(k, 1.0, left=0.0, color="0.85", height=0.6)
+        ax.plot(np.clip(x, -1.5, 2.5), k, "o", color="crimson" if f["outside"] else "seagreen")
+        ax.text(2.6, k, f"{f['value']:.3g} {f['unit']}  [{lo:g}, {hi:g}]", va="center", fontsize=7)
+    ax.set_yticks(range(len(rows)), [name for name, _ in rows], fontsize=7)
+    ax.set_xlim(-1.6, 4.2)
+    ax.set_xticks([0, 1], ["range low", "range high"])
+    ax.invert_yaxis()
+    ax.set_title(f"{motion.scenario.name}: realism figures against their normative ranges (red: outside)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def write_report(motion) -> list[Path]:
-    """Draw the four figures of a motion's directory; the replay's CoP when ``replay.npz`` exists."""
+    """Draw the figures of a motion's directory; the replay's CoP when ``replay.npz`` exists, and
+    realism.png when result.json has the realism figures."""
     import json
 
     from pipeline.kinematics import Kinematics
@@ -196,6 +223,10 @@ def write_report(motion) -> list[Path]:
                         trailing, leading).actuated(body)
     series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
+    figures = motion.result.get("realism")
+    if isinstance(figures, dict) and figures:
+        written.append(d / "realism.png")
+        realism_figure(motion, figures, written[-1])
     return written
 
 

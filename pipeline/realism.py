@@ -1,0 +1,159 @@
+"""Is it human? The realism figures of a planned motion against normative ranges (issue 12, REALISM.md).
+
+Computed on a dense grid of the motion (``GRID_HZ``), as REALISM.md defines
+them, so that everyone computes the same ones:
+
+- lean from gravity-vertical: ``-(trunk + slope)`` [deg], forward positive;
+- incline of the legs: the line from the stance ankle (the midpoint of both
+  ankles in double support) to the hip, in the gravity frame; whole-body
+  incline: the same line to the centre of mass; jackknife = trunk lean -
+  legs incline;
+- swing knee peak: the largest flexion of the swinging leg over its
+  pre-swing double support and its swing (the smallest such peak over the
+  steps is reported: the stiffest step); stance minimum: the smallest flexion
+  of the stance leg during single support (the largest over the steps);
+- torques per kg: the largest |tau| of each joint kind over the motion (both
+  sides) divided by body mass;
+- steadiness: pelvis x velocity at the start and at the end, and its peak
+  against the mean speed.
+
+Each figure is ``{"value", "unit", "range" (or None), "source", "outside"}``;
+the ranges are those of healthy adults walking at a self-selected speed
+(Winter 1991 and the others cited), so for a push or a climb an ``outside``
+is information, not a fault, except for the strength ceilings, which hold
+for every task.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.stepping import FOOT_OF, support_points
+from pipeline.torques import joint_torques
+
+#: Samples per second of the grid the figures are computed on.
+GRID_HZ = 200.0
+
+WINTER = "Winter 1991, The biomechanics and motor control of human gait"
+PERRY = "Perry & Burnfield 2010, Gait analysis"
+STRENGTH = "Anderson, Madigan & Nussbaum 2007 (J Biomech 40:3105); Harbo et al. 2012 (Eur J Appl Physiol 112:267)"
+#: figure -> (unit, normative range or None, source)
+REFERENCE = {
+    "speed_mean": ("m/s", (1.2, 1.4), f"{WINTER}; Bohannon 1997"),
+    "speed_start": ("m/s", None, "pelvis x velocity at the start"),
+    "speed_end": ("m/s", None, "pelvis x velocity at the end"),
+    "speed_change": ("m/s", (-0.1, 0.1), "steady task: end minus start (issue 12)"),
+    "speed_peak_ratio": ("1", (0.0, 1.5), "steady task: peak over mean speed (issue 12)"),
+    "cadence": ("steps/min", (105.0, 115.0), WINTER),
+    "step_length": ("m", None, f"{WINTER}: about 0.4 x height"),
+    "double_support_fraction": ("1", (0.15, 0.3), f"{PERRY}: about 0.2, more when slow"),
+    "knee_swing_peak": ("deg", (60.0, 65.0), f"{WINTER}; {PERRY}"),
+    "knee_stance_min": ("deg", (0.0, 10.0), f"{WINTER}; {PERRY}"),
+    "hip_range": ("deg", (35.0, 45.0), WINTER),
+    "knee_range": ("deg", (55.0, 65.0), WINTER),
+    "ankle_range": ("deg", (25.0, 30.0), WINTER),
+    "trunk_lean_mean": ("deg", (-5.0, 5.0), "Thorstensson et al. 1984: within a few degrees of vertical"),
+    "trunk_lean_max": ("deg", (-5.0, 5.0), "Thorstensson et al. 1984"),
+    "trunk_pitch_per_step": ("deg", (0.0, 5.0), "Thorstensson et al. 1984: 3-5 deg per step"),
+    "legs_incline_mean": ("deg", None, "stance ankle to hip, gravity frame"),
+    "whole_body_incline_mean": ("deg", None, "stance ankle to centre of mass, gravity frame"),
+    "jackknife_max": ("deg", (-90.0, 25.0), "Hoozemans et al. 1998: the trunk leans moderately more than "
+                                            "the legs (issue 12: at most 25 deg)"),
+    "hip_flexion_margin": ("deg", (10.0, 360.0), "hip flexion at least 10 deg from its limit (issue 12)"),
+    "pelvis_vertical_excursion": ("cm", (4.0, 5.0), "Saunders, Inman & Eberhart 1953; Winter 1991"),
+}
+#: Peak joint torque ceilings [N m/kg] (maximal voluntary strength of adults) and walking norms.
+STRENGTH_NMKG = {"hip": 3.0, "knee": 3.0, "ankle": 3.0, "shoulder": 1.0, "elbow": 1.0}
+WALKING_PEAK_NMKG = {"hip": 1.0, "knee": 1.0, "ankle": 1.5}
+
+
+def _figure(name: str, value: float, band=None, unit=None, source=None) -> dict:
+    ref_unit, ref_band, ref_source = REFERENCE.get(name, (unit, band, source))
+    band = band if band is not None else ref_band
+    value = float(value)
+    outside = None if band is None else bool(not band[0] <= value <= band[1])
+    return {"value": value, "unit": unit or ref_unit, "range": None if band is None else list(band),
+            "source": source or ref_source, "outside": outside}
+
+
+def realism(motion, kin, zmp_model) -> dict:
+    """The realism figures of a ``pipeline.motion.Motion`` (see the module docstring); name -> figure."""
+    body, sc = motion.body, motion.scenario
+    t = np.linspace(0.0, motion.total_time, max(3, int(round(motion.total_time * GRID_HZ)) + 1))
+    q, qd, qdd = motion.state(t)
+    stage_of = motion.stage_at(t)
+    sts = motion.stages
+    ix = body.coordinate_index
+    deg = np.degrees
+    out = {}
+
+    px, pxd = q[:, ix("pelvis_x")], qd[:, ix("pelvis_x")]
+    mean = (px[-1] - px[0]) / motion.total_time
+    out["speed_mean"] = _figure("speed_mean", mean)
+    out["speed_start"] = _figure("speed_start", pxd[0])
+    out["speed_end"] = _figure("speed_end", pxd[-1])
+    out["speed_change"] = _figure("speed_change", pxd[-1] - pxd[0])
+    out["speed_peak_ratio"] = _figure("speed_peak_ratio", np.max(np.abs(pxd)) / max(abs(mean), 1e-9))
+    singles = [j for j, st in enumerate(sts) if st.support == "SS"]
+    out["cadence"] = _figure("cadence", 60.0 * len(singles) / motion.total_time)
+    out["double_support_fraction"] = _figure(
+        "double_support_fraction", sum(d for d, st in zip(motion.durations, sts, strict=True) if st.support == "DS")
+        / motion.total_time)
+
+    knee = {s: -deg(q[:, ix(f"{s}_knee")]) for s in "rl"}          # flexion positive
+    swing_peaks, stance_mins = [], []
+    for j in singles:
+        stance = {FOOT_OF[p] for p in sts[j].contact}
+        (swing,) = {"r", "l"} - stance
+        (side,) = stance
+        window = (stage_of == j) | ((stage_of == j - 1) & (j > 0) & (sts[j - 1].support == "DS"))
+        swing_peaks.append(float(knee[swing][window].max()))
+        stance_mins.append(float(knee[side][stage_of == j].min()))
+    out["knee_swing_peak"] = _figure("knee_swing_peak", min(swing_peaks, default=np.nan))
+    out["knee_stance_min"] = _figure("knee_stance_min", max(stance_mins, default=np.nan))
+    for joint in ("hip", "knee", "ankle"):
+        rng = max(float(np.ptp(deg(q[:, ix(f"{s}_{joint}")]))) for s in "rl")
+        out[f"{joint}_range"] = _figure(f"{joint}_range", rng)
+
+    lean = -deg(q[:, ix("trunk")] + sc.slope)
+    out["trunk_lean_mean"] = _figure("trunk_lean_mean", lean.mean())
+    out["trunk_lean_max"] = _figure("trunk_lean_max", lean.max())
+    pitch = [float(np.ptp(lean[(stage_of == j) | (stage_of == j + 1)])) for j in singles]
+    out["trunk_pitch_per_step"] = _figure("trunk_pitch_per_step", max(pitch, default=0.0))
+
+    names = ["hip", "r_ankle", "l_ankle"]
+    pos = kin.evaluate(q, points=np.array([kin.index[n] for n in names])).pos
+    hip, ankle_r, ankle_l = pos[:, 0], pos[:, 1], pos[:, 2]
+    down = np.array([[any(FOOT_OF[p] == s for p in sts[j].contact) for s in "rl"] for j in stage_of], float)
+    weights = down / np.maximum(down.sum(axis=1, keepdims=True), 1.0)
+    ankle = weights[:, :1] * ankle_r + weights[:, 1:] * ankle_l
+    com = kin.center_of_mass(q)
+
+    def incline(top):
+        return deg(np.arctan2(top[:, 0] - ankle[:, 0], top[:, 1] - ankle[:, 1]) + sc.slope)
+
+    legs, whole = incline(hip), incline(com)
+    out["legs_incline_mean"] = _figure("legs_incline_mean", legs.mean())
+    out["whole_body_incline_mean"] = _figure("whole_body_incline_mean", whole.mean())
+    out["jackknife_max"] = _figure("jackknife_max", np.max(lean - legs))
+    margin = min(float(np.min(body.upper[ix(f"{s}_hip")] - q[:, ix(f"{s}_hip")])) for s in "rl")
+    out["hip_flexion_margin"] = _figure("hip_flexion_margin", deg(margin))
+    out["pelvis_vertical_excursion"] = _figure("pelvis_vertical_excursion", 100.0 * np.ptp(q[:, ix("pelvis_y")]))
+
+    trailing, leading = support_points(sts, stage_of, body.foot_points)
+    tau = joint_torques(kin, zmp_model, q, qd, qdd, trailing, leading).actuated(body)
+    for joint, ceiling in STRENGTH_NMKG.items():
+        cols = [i for i, name in enumerate(body.actuated) if name.endswith(f"_{joint}")]
+        peak = float(np.max(np.abs(tau[:, cols]))) / body.mass
+        out[f"peak_torque_{joint}"] = _figure(f"peak_torque_{joint}", peak, (0.0, ceiling), "N m/kg",
+                                              f"strength ceiling: {STRENGTH}")
+        if joint in WALKING_PEAK_NMKG:
+            out[f"peak_torque_{joint}"]["walking_reference"] = WALKING_PEAK_NMKG[joint]
+            out[f"peak_torque_{joint}"]["strength_fraction"] = peak / ceiling
+    return out
+
+
+def outside(figures: dict) -> list[str]:
+    """The figures outside their range, one line each."""
+    return [f"{name} {f['value']:.3g} {f['unit']} outside [{f['range'][0]:g}, {f['range'][1]:g}]"
+            for name, f in figures.items() if f["outside"]]

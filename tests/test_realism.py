@@ -1,0 +1,87 @@
+"""Realism figures (pipeline.realism) on motions whose figures are known by construction, and controls."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.kinematics import Kinematics
+from pipeline.motion import Motion
+from pipeline.predict import build_problem
+from pipeline.realism import outside, realism
+from pipeline.scenario import load_scenario
+from pipeline.zmp import ZMPModel
+
+
+def _motion(pelvis_x, knee=-0.3, trunk=-0.1, hip=0.2):
+    """A walk-pattern motion with fixed joint angles and ``pelvis_x(t)`` given at the Greville abscissae."""
+    problem, x0, _ = build_problem(load_scenario("walk"))
+    _, durations = problem.layout.split(x0)
+    knots, _ = problem.layout.knots(durations)
+    body = problem.body
+    ctrl = np.zeros((problem.layout.n_ctrl, body.n_coordinates))
+    greville = np.array([knots[i + 1:i + 4].mean() for i in range(problem.layout.n_ctrl)])
+    ix = body.coordinate_index
+    ctrl[:, ix("pelvis_x")] = pelvis_x(greville)
+    ctrl[:, ix("pelvis_y")] = 0.9
+    ctrl[:, ix("trunk")] = trunk
+    for s in "rl":
+        ctrl[:, ix(f"{s}_knee")], ctrl[:, ix(f"{s}_hip")] = knee, hip
+    motion = Motion(problem.scenario, body, knots, ctrl, durations, problem.samples.per_stage)
+    kin = Kinematics(body)
+    return motion, realism(motion, kin, ZMPModel.on_slope(kin, 0.0, ())), problem
+
+
+def test_figures_of_a_constructed_motion():
+    """Pelvis at 1.3 m/s exactly (a cubic reproduces a line), knees at 0.3 rad, trunk 0.1 rad forward."""
+    motion, r, problem = _motion(lambda t: 1.3 * t)
+    assert r["speed_mean"]["value"] == pytest.approx(1.3, abs=1e-9)
+    assert r["speed_start"]["value"] == pytest.approx(1.3, abs=1e-9)
+    assert r["speed_end"]["value"] == pytest.approx(1.3, abs=1e-9)
+    assert r["speed_change"]["value"] == pytest.approx(0.0, abs=1e-9) and r["speed_change"]["outside"] is False
+    assert r["speed_peak_ratio"]["value"] == pytest.approx(1.0, abs=1e-9)
+    n_single = sum(st.support == "SS" for st in motion.stages)
+    assert r["cadence"]["value"] == pytest.approx(60.0 * n_single / motion.total_time)
+    ds = sum(d for d, st in zip(motion.durations, motion.stages, strict=True) if st.support == "DS")
+    assert r["double_support_fraction"]["value"] == pytest.approx(ds / motion.total_time)
+    assert r["knee_swing_peak"]["value"] == pytest.approx(np.degrees(0.3), abs=1e-9)
+    assert r["knee_stance_min"]["value"] == pytest.approx(np.degrees(0.3), abs=1e-9)
+    assert r["trunk_lean_mean"]["value"] == pytest.approx(np.degrees(0.1), abs=1e-9)
+    assert r["trunk_pitch_per_step"]["value"] == pytest.approx(0.0, abs=1e-9)
+    assert r["pelvis_vertical_excursion"]["value"] == pytest.approx(0.0, abs=1e-9)
+    upper = problem.body.upper[problem.body.coordinate_index("r_hip")]
+    assert r["hip_flexion_margin"]["value"] == pytest.approx(np.degrees(upper - 0.2), abs=1e-9)
+    assert r["knee_range"]["value"] == pytest.approx(0.0, abs=1e-9)
+    # the legs straight below the hip (the hip angle is the thigh's from the trunk): legs incline 0,
+    # jackknife = trunk lean; with the hip at 0 the legs lean with the trunk and the jackknife is 0
+    _, straight, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=0.1, trunk=-0.1)
+    assert straight["legs_incline_mean"]["value"] == pytest.approx(0.0, abs=1e-6)
+    assert straight["jackknife_max"]["value"] == pytest.approx(np.degrees(0.1), abs=1e-6)
+    _, along, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=0.0, trunk=-0.1)
+    assert along["legs_incline_mean"]["value"] == pytest.approx(np.degrees(0.1), abs=1e-6)
+    assert along["jackknife_max"]["value"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_torques_per_kg_are_the_inverse_dynamics_peaks_over_the_mass():
+    from pipeline.stepping import support_points
+    from pipeline.torques import joint_torques
+
+    motion, r, _ = _motion(lambda t: 1.3 * t + 0.2 * np.sin(3.0 * t))
+    body = motion.body
+    kin = Kinematics(body)
+    t = np.linspace(0.0, motion.total_time, 2001)
+    q, qd, qdd = motion.state(t)
+    trailing, leading = support_points(motion.stages, motion.stage_at(t), body.foot_points)
+    tau = joint_torques(kin, ZMPModel.on_slope(kin, 0.0, ()), q, qd, qdd, trailing, leading).actuated(body)
+    knee = max(abs(tau[:, body.actuated.index(f"{s}_knee")]).max() for s in "rl") / body.mass
+    assert r["peak_torque_knee"]["value"] == pytest.approx(knee, rel=0.02)       # 200 Hz grid vs 2001 points
+    assert r["peak_torque_knee"]["range"] == [0.0, 3.0]
+
+
+def test_a_lunge_that_ends_moving_backward_is_flagged():
+    """Negative control: 3 m/s at the start, -1.5 m/s at the end (a decelerating lunge) fails steadiness."""
+    motion, r, _ = _motion(lambda t: 3.0 * t - 4.5 * t ** 2 / (2 * 2.6))
+    assert r["speed_start"]["value"] > 2.9             # (a quadratic is only nearly reproduced by Greville points)
+    assert r["speed_end"]["value"] < -1.0
+    assert r["speed_change"]["outside"] and r["speed_peak_ratio"]["outside"]
+    assert any(line.startswith("speed_change") for line in outside(r))

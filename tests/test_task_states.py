@@ -1,0 +1,93 @@
+"""Task states at the ends (scenario ``boundary_states``, issue 12): schema, the constraint, its derivatives."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+from pipeline.derivcheck import check_jacobian
+from pipeline.errors import InputError
+from pipeline.formulation.boundary import mirrored
+from pipeline.predict import build_problem
+from pipeline.scenario import load_scenario, parse_scenario, scenario_path
+
+WALK = yaml.safe_load(scenario_path("walk").read_text())
+
+
+def _walk(**changes):
+    doc = {**WALK, **changes}
+    return parse_scenario(doc, "t.yaml")
+
+
+def test_a_periodic_pattern_defaults_to_steady_and_another_to_free():
+    assert _walk().boundary_states == ("steady", "steady")
+    odd = _walk(stepping={**WALK["stepping"], "pattern": ["LDS", "LSS", "RDS", "RSS"]})
+    assert odd.boundary_states == ("free", "free")
+
+
+@pytest.mark.parametrize("states,message", [
+    ({"start": "steady", "end": "rest"}, "steady is a pair"),
+    ({"start": "rest", "end": "stopped"}, "boundary_states.end"),
+    ({"start": "rest"}, "boundary_states.end: missing"),
+])
+def test_bad_states_are_one_line_errors(states, message):
+    with pytest.raises(InputError, match=message) as err:
+        _walk(boundary_states=states)
+    assert "\n" not in str(err.value)
+
+
+def test_steady_on_a_pattern_that_cannot_repeat_is_refused():
+    doc = {**WALK, "stepping": {**WALK["stepping"], "pattern": ["LDS", "LSS", "RDS", "RSS"]},
+           "boundary_states": {"start": "steady", "end": "steady"}}
+    with pytest.raises(InputError, match="steady needs a pattern whose last stage is its first"):
+        parse_scenario(doc, "t.yaml")
+
+
+def test_mirror_swaps_left_and_right():
+    coords = load_scenario("walk").body().coordinates
+    m = mirrored(coords)
+    assert coords[m[coords.index("r_knee")]] == "l_knee" and coords[m[coords.index("trunk")]] == "trunk"
+    assert sorted(m) == list(range(len(coords)))
+
+
+@functools.cache
+def _problem(states):
+    return build_problem(replace(load_scenario("walk"), boundary_states=states))[:2]
+
+
+def _states_term(states):
+    problem, x0 = _problem(states)
+    (term,) = [t for t in problem.constraints if t.name == "task_states"]
+    return problem, x0, term
+
+
+@pytest.mark.parametrize("states", [("rest", "rest"), ("steady", "steady"), ("free", "rest")])
+def test_task_state_rows_match_finite_differences(states):
+    """With a wrong-sign Jacobian as negative control."""
+    problem, x0, term = _states_term(states)
+    rng = np.random.default_rng(1)
+    x = x0 + rng.normal(0.0, 1e-3, x0.shape)
+    lay = problem.layout
+    ends = np.r_[0:4 * lay.n_coord, (lay.n_ctrl - 4) * lay.n_coord:lay.n_ctrl_vars]    # where the rows live
+    cols = np.concatenate([ends, rng.choice(lay.n_ctrl_vars, 20, replace=False), np.arange(lay.n_ctrl_vars, lay.n)])
+    fun = lambda z: term.evaluate(problem.evaluate(z)).value  # noqa: E731
+    jac = lambda z: term.evaluate(problem.evaluate(z)).jac  # noqa: E731
+    assert check_jacobian("task_states", fun, jac, x, columns=np.unique(cols)).passed
+    assert not check_jacobian("task_states", fun, lambda z: -jac(z), x, columns=np.unique(cols)).passed
+
+
+def test_rows_say_what_the_states_are():
+    problem, x0, term = _states_term(("rest", "rest"))
+    ev = problem.evaluate(x0)
+    assert np.allclose(term.evaluate(ev).value, np.concatenate([ev.qd[0], ev.qd[-1]]))
+    problem, x0, term = _states_term(("steady", "steady"))          # LDS ... LDS: no mirror
+    ev = problem.evaluate(x0)
+    k = problem.body.coordinate_index("pelvis_x")
+    q_rows = np.delete(ev.q[-1] - ev.q[0], k)
+    assert np.allclose(term.evaluate(ev).value, np.concatenate([q_rows, ev.qd[-1] - ev.qd[0]]))
+    problem, _ = _problem(("free", "free"))
+    assert "task_states" not in [t.name for t in problem.constraints]
