@@ -31,20 +31,21 @@ DAMPING_GOOD = 3
 
 
 def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
-    """Sparsity of the constraint Jacobian: a sample's rows touch its 4 control points and the durations."""
+    """Sparsity of the constraint Jacobian: a row touches the 4 control points of each of its samples
+    (``Term.row_samples``) and the durations, or everything (``Term.dense``)."""
     lay = problem.layout
     spans = problem.samples.span
     dur = np.arange(lay.n_ctrl_vars, lay.n)
     rows, cols, blocks, offset = [], [], [], 0
     for term in problem.constraints:
         term_rows = term.rows()
-        dense = term.dense
-        for r, sample in enumerate(term_rows):
-            if dense:
+        per_row = None if term.dense else term.row_samples()
+        for r in range(len(term_rows)):
+            if per_row is None:
                 c = np.arange(lay.n)
             else:
-                first = spans[sample] - 3
-                c = np.concatenate([np.arange(first * lay.n_coord, (first + 4) * lay.n_coord), dur])
+                blocks_of = [np.arange((spans[s] - 3) * lay.n_coord, (spans[s] + 1) * lay.n_coord) for s in per_row[r]]
+                c = np.concatenate([np.unique(np.concatenate(blocks_of)), dur])
             rows.append(np.full(len(c), offset + r))
             cols.append(c)
         blocks.append((term, offset, len(term_rows)))

@@ -88,11 +88,11 @@ class TaskStates(Term):
     for every coordinate but ``pelvis_x`` and ``qd_c(T) = qd_m(c)(0)`` for
     all, ``m`` the mirror (left and right swapped) when the pattern ends in
     the mirror of its first stage, else the identity.  ``free`` adds nothing.
-    Each row couples the first and the last sample (``dense``).
+    A steady row couples the first and the last sample (``row_samples``).
     """
 
     name, unit, order = "task_states", "m, rad, m/s or rad/s", 75
-    scale, tolerance, dense = 1e-3, 1e-4, True
+    scale, tolerance = 1e-3, 1e-4
 
     @classmethod
     def applies(cls, problem) -> bool:
@@ -119,6 +119,9 @@ class TaskStates(Term):
 
     def rows(self):
         return np.array([row for row, *_ in self._items()], int)
+
+    def row_samples(self):
+        return [(row,) if other is None else (row, 0) for row, _, _, other in self._items()]
 
     def bounds(self):
         m = len(self._items())

@@ -87,6 +87,11 @@ class Term:
         """The sample of each row (constraints)."""
         return np.zeros(0, int)
 
+    def row_samples(self) -> list[tuple[int, ...]]:
+        """The samples each row depends on (its 4 control points each, and the durations): by default its
+        own sample (``rows``); a row that couples a few distant samples lists them; ``dense`` = all."""
+        return [(int(s),) for s in self.rows()]
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``lower <= g(x) <= upper`` per row (constraints)."""
         raise NotImplementedError
