@@ -12,7 +12,7 @@ from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.scenario import Scenario
 from pipeline.solve import IterationRecord, SolveResult, solve
-from pipeline.statics import StaticBalance, static_balance
+from pipeline.statics import StaticBalance, scenario_balance
 
 
 @dataclass
@@ -90,18 +90,12 @@ def static_check(scenario: Scenario, problem: Problem) -> StaticBalance | None:
     """
     if not any(st.support == "SS" for st in problem.stages):
         return None
-    o = problem.options
-    return static_balance(problem.body, scenario.slope, scenario.loads, scenario.friction, o.zmp_margin,
-                          o.friction_use, o.min_normal_force, reach=True)
+    return scenario_balance(scenario, problem.options, problem.body, reach=True)
 
 
 def scaled_scenario(scenario: Scenario, factor: float) -> Scenario:
     """The scenario with its applied loads and its slope multiplied by ``factor`` (0 = level, unloaded)."""
-    from pipeline.zmp import AppliedLoad
-
-    loads = tuple(AppliedLoad(ld.point, (factor * ld.force[0], factor * ld.force[1]), factor * ld.moment)
-                  for ld in scenario.loads)
-    return replace(scenario, loads=loads, slope=factor * scenario.slope)
+    return replace(scenario, loads=tuple(ld.scaled(factor) for ld in scenario.loads), slope=factor * scenario.slope)
 
 
 def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,

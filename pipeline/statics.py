@@ -42,7 +42,7 @@ from scipy.optimize import minimize
 from pipeline.body import STANDARD_GRAVITY, Body
 from pipeline.formulation.options import options_from
 from pipeline.kinematics import Kinematics
-from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
+from pipeline.zmp import ZMPModel, gravity_vector
 
 #: The stance foot of the static posture (left; the body is symmetric) and the free one.
 STANCE, SWING = "l", "r"
@@ -185,31 +185,41 @@ class _Posture:
         z = self.model.evaluate(q[None], zero, zero, derivatives=True)
         return float(z.x[0]), z.dx["q"][0]
 
+    def _stance(self, q):
+        """The flat stance foot: heel at the origin, toe on the ground; values (3,) and Jacobian (3, 13)."""
+        pos, jac = self._feet(q)
+        h, t = self.slot[f"{STANCE}_heel"], self.slot[f"{STANCE}_toe"]
+        return np.array([pos[h, 0], pos[h, 1], pos[t, 1]]), np.vstack([jac[h, 0], jac[h, 1], jac[t, 1]])
+
+    def _clear(self, q):
+        """The other foot's heel and toe above the ground; values (2,) (>= 0) and Jacobian (2, 13)."""
+        pos, jac = self._feet(q)
+        sh, st = self.slot[f"{SWING}_heel"], self.slot[f"{SWING}_toe"]
+        return np.array([pos[sh, 1], pos[st, 1]]), np.vstack([jac[sh, 1], jac[st, 1]])
+
+    def _on_foot(self, q) -> bool:
+        """The posture keeps the stance foot flat at the origin and the other foot off the ground."""
+        return np.max(np.abs(self._stance(q)[0])) <= 1e-6 and np.min(self._clear(q)[0]) >= -1e-6
+
     def solve(self, starts) -> tuple[float, np.ndarray]:
-        """Largest ``s`` with ``lo + s <= x_ZMP <= hi - s`` over the postures; (s, q)."""
-        h, t, sh, st = (self.slot[f"{STANCE}_heel"], self.slot[f"{STANCE}_toe"],
-                        self.slot[f"{SWING}_heel"], self.slot[f"{SWING}_toe"])
+        """Largest ``s`` with ``lo + s <= x_ZMP <= hi - s`` over the postures; (s, q).  Variables ``v = [q, s]``."""
 
         def eq(v):
-            pos, _ = self._feet(v[:-1])
-            return np.array([pos[h, 0], pos[h, 1], pos[t, 1]])
+            return self._stance(v[:-1])[0]
 
         def eq_jac(v):
-            _, jac = self._feet(v[:-1])
-            return np.column_stack([np.vstack([jac[h, 0], jac[h, 1], jac[t, 1]]), np.zeros(3)])
+            return np.column_stack([self._stance(v[:-1])[1], np.zeros(3)])
 
         def ineq(v):
             q, s = v[:-1], v[-1]
             x, _ = self._zmp(q)
-            pos, _ = self._feet(q)
-            return np.array([x - self.lo - s, self.hi - x - s, pos[sh, 1], pos[st, 1]])
+            return np.concatenate([[x - self.lo - s, self.hi - x - s], self._clear(q)[0]])
 
         def ineq_jac(v):
             q = v[:-1]
             _, dx = self._zmp(q)
-            _, jac = self._feet(q)
-            return np.vstack([np.append(dx, -1.0), np.append(-dx, -1.0), np.append(jac[sh, 1], 0.0),
-                              np.append(jac[st, 1], 0.0)])
+            return np.vstack([np.append(dx, -1.0), np.append(-dx, -1.0),
+                              np.column_stack([self._clear(q)[1], np.zeros(2)])])
 
         best = (-np.inf, None)
         for q0 in starts:
@@ -220,7 +230,7 @@ class _Posture:
                                         {"type": "ineq", "fun": ineq, "jac": ineq_jac}],
                            options={"maxiter": 300, "ftol": 1e-10})
             q = np.clip(res.x[:-1], self.body.lower, self.body.upper)
-            if np.max(np.abs(eq(np.append(q, 0.0)))) > 1e-6:
+            if np.max(np.abs(self._stance(q)[0])) > 1e-6:
                 continue
             x, _ = self._zmp(q)
             s = min(x - self.lo, self.hi - x)
@@ -230,35 +240,16 @@ class _Posture:
 
     def reach(self, starts) -> tuple[float, float]:
         """Rearmost and foremost static ZMP over the flat-footed standing postures [m from the stance heel]."""
-        h, t, sh, st = (self.slot[f"{STANCE}_heel"], self.slot[f"{STANCE}_toe"],
-                        self.slot[f"{SWING}_heel"], self.slot[f"{SWING}_toe"])
-
-        def eq(q):
-            pos, _ = self._feet(q)
-            return np.array([pos[h, 0], pos[h, 1], pos[t, 1]])
-
-        def eq_jac(q):
-            _, jac = self._feet(q)
-            return np.vstack([jac[h, 0], jac[h, 1], jac[t, 1]])
-
-        def ineq(q):
-            pos, _ = self._feet(q)
-            return np.array([pos[sh, 1], pos[st, 1]])
-
-        def ineq_jac(q):
-            _, jac = self._feet(q)
-            return np.vstack([jac[sh, 1], jac[st, 1]])
-
+        constraints = [{"type": "eq", "fun": lambda q: self._stance(q)[0], "jac": lambda q: self._stance(q)[1]},
+                       {"type": "ineq", "fun": lambda q: self._clear(q)[0], "jac": lambda q: self._clear(q)[1]}]
         out = []
         for sign in (+1.0, -1.0):                  # +1: rearmost (minimize x), -1: foremost
             best = np.inf
             for q0 in starts:
                 res = minimize(lambda q, k=sign: tuple(k * v for v in self._zmp(q)), q0, jac=True, method="SLSQP",
-                               bounds=self.bounds, constraints=[{"type": "eq", "fun": eq, "jac": eq_jac},
-                                                                {"type": "ineq", "fun": ineq, "jac": ineq_jac}],
-                               options={"maxiter": 300, "ftol": 1e-10})
+                               bounds=self.bounds, constraints=constraints, options={"maxiter": 300, "ftol": 1e-10})
                 q = np.clip(res.x, self.body.lower, self.body.upper)
-                if np.max(np.abs(eq(q))) <= 1e-6 and np.min(ineq(q)) >= -1e-6:
+                if self._on_foot(q):
                     best = min(best, sign * self._zmp(q)[0])
             out.append(sign * best)
         return out[0], out[1]
@@ -281,8 +272,7 @@ class _Posture:
 
 
 def _loads_scaled(loads, factor: float):
-    return tuple(AppliedLoad(ld.point, (factor * ld.force[0], factor * ld.force[1]), factor * ld.moment)
-                 for ld in loads)
+    return tuple(ld.scaled(factor) for ld in loads)
 
 
 def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin: float, friction_use: float,
@@ -336,12 +326,12 @@ def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin:
                          foot_length_m=problem.foot_length, com_height_m=com_height)
 
 
-def scenario_balance(scenario, options=None, body: Body | None = None) -> StaticBalance:
+def scenario_balance(scenario, options=None, body: Body | None = None, reach: bool = False) -> StaticBalance:
     """``static_balance`` of a scenario with its formulation's margins (``options`` or the scenario's)."""
     if options is None:
         options = options_from(scenario.formulation)
     return static_balance(body or scenario.body(), scenario.slope, scenario.loads, scenario.friction,
-                          options.zmp_margin, options.friction_use, options.min_normal_force)
+                          options.zmp_margin, options.friction_use, options.min_normal_force, reach=reach)
 
 
 def _bisect(feasible, lo: float, hi: float, tol: float) -> float:
@@ -386,9 +376,8 @@ def reach_load_limit(scenario, options=None, max_factor: float = 10.0) -> tuple[
     body = scenario.body()
 
     def balance(factor):
-        loads = _loads_scaled(scenario.loads, factor)
-        return static_balance(body, scenario.slope, loads, scenario.friction, options.zmp_margin,
-                              options.friction_use, options.min_normal_force, reach=True)
+        return scenario_balance(replace(scenario, loads=_loads_scaled(scenario.loads, factor)), options, body,
+                                reach=True)
 
     def reaches(factor):
         b = balance(factor)

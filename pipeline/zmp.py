@@ -34,6 +34,10 @@ class AppliedLoad:
     force: tuple[float, float]
     moment: float = 0.0
 
+    def scaled(self, factor: float) -> AppliedLoad:
+        """The same load with its force and moment multiplied by ``factor``."""
+        return AppliedLoad(self.point, (factor * self.force[0], factor * self.force[1]), factor * self.moment)
+
 
 @dataclass(frozen=True)
 class ZMPData:

@@ -129,20 +129,22 @@ class TaskStates(Term):
 
     def evaluate(self, ev):
         items = self._items()
-        k = ev.q.shape[1]
-        val = np.empty(len(items))
-        jac = np.zeros((len(items), self.problem.layout.n))
-        for i, (row, c, what, other) in enumerate(items):
-            g = np.zeros((1, k))
-            g[0, c] = 1.0
-            here = np.array([row])
-            state = ev.q if what == "q" else ev.qd
-            val[i] = state[row, c]
-            jac[i] = (ev.chain(here, g, None) if what == "q" else ev.chain(here, np.zeros((1, k)), g))[0]
-            if other is not None:
-                g0 = np.zeros((1, k))
-                g0[0, other] = 1.0
-                first = np.array([0])
-                val[i] -= state[0, other]
-                jac[i] -= (ev.chain(first, g0, None) if what == "q" else ev.chain(first, np.zeros((1, k)), g0))[0]
-        return TermValue(val, jac, self.rows())
+        m, k = len(items), ev.q.shape[1]
+        rows = self.rows()
+        cols = np.array([c for _, c, _, _ in items], int)
+        velocity = np.array([what == "qd" for _, _, what, _ in items])
+        one = np.zeros((m, k))
+        one[np.arange(m), cols] = 1.0
+        pick_q, pick_qd = one * ~velocity[:, None], one * velocity[:, None]
+        val = np.where(velocity, ev.qd[rows, cols], ev.q[rows, cols])
+        jac = ev.chain(rows, pick_q, pick_qd)
+        paired = np.array([other is not None for *_, other in items])
+        if np.any(paired):                       # steady rows: minus the (mirrored) start state
+            others = np.array([other for *_, other in items if other is not None], int)
+            first = np.zeros(len(others), int)
+            at_start = np.zeros((len(others), k))
+            at_start[np.arange(len(others)), others] = 1.0
+            vel = velocity[paired][:, None]
+            val[paired] -= np.where(velocity[paired], ev.qd[first, others], ev.q[first, others])
+            jac[paired] -= ev.chain(first, at_start * ~vel, at_start * vel)
+        return TermValue(val, jac, rows)

@@ -131,9 +131,10 @@ def time_integral(ev: Evaluation, f: np.ndarray, grad_q: np.ndarray, grad_qd: np
     """
     pr = ev.problem
     rows = np.arange(len(pr.samples))
-    w = (pr.samples.weight * ev.dt)[:, None]
-    jac = ev.chain(rows, grad_q * w, None if grad_qd is None else grad_qd * w,
-                   None if grad_qdd is None else grad_qdd * w).sum(axis=0)
+    w = pr.samples.weight * ev.dt
+    wc = w[:, None]
+    jac = ev.chain(rows, grad_q * wc, None if grad_qd is None else grad_qd * wc,
+                   None if grad_qdd is None else grad_qdd * wc).sum(axis=0)
     jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * f,
                                                minlength=pr.layout.n_stages) / pr.samples.per_stage
-    return TermValue(np.array([(pr.samples.weight * ev.dt) @ f]), jac[None, :])
+    return TermValue(np.array([w @ f]), jac[None, :])
