@@ -83,20 +83,32 @@ class _Dual:
         return _Dual(self.val[..., sl], self.tan[..., sl, :])
 
 
+#: Knots the recursion for a sample's four nonzero basis functions ``N_{span-3} .. N_span`` runs on:
+#: ``knots[span - 3 .. span + 4]``.  The outer two enter only multiplied by degree-2 functions that vanish
+#: on the span, so the basis (and its derivatives) depends on the six ``knots[span - 2 .. span + 3]``.
+WINDOW = 2 * (DEGREE + 1)
+
+
 @dataclass(frozen=True)
 class BasisSamples:
-    """Basis functions at samples and their derivatives w.r.t. the design knots.
+    """The four nonzero basis functions at each sample and their derivatives w.r.t. ``d`` design variables.
+
+    A sample in knot span ``s`` sees only the control points ``s - 3 .. s`` and the knots ``s - 3 .. s + 4``
+    (``WINDOW``), so everything here is local: nothing has a dimension of the whole knot vector.
 
     Attributes
     ----------
+    first : ndarray of int, shape (n,)
+        Index of the first of each sample's four control points (``span - 3``).
     t : ndarray, shape (n,)
-        Sample times [s]; ``dt`` shape (n, d): ``d t / d design knots``.
-    N, N1, N2 : ndarray, shape (n, n_ctrl)
-        Basis functions and their first [1/s] and second [1/s^2] time derivatives.
-    dN, dN1, dN2 : ndarray, shape (n, n_ctrl, d)
-        Their total derivatives w.r.t. the design knots (sample times moving).
+        Sample times [s]; ``dt`` shape (n, d): ``d t / d design variables``.
+    N, N1, N2 : ndarray, shape (n, 4)
+        The nonzero basis functions and their first [1/s] and second [1/s^2] time derivatives.
+    dN, dN1, dN2 : ndarray, shape (n, 4, d)
+        Their total derivatives w.r.t. the design variables (sample times moving).
     """
 
+    first: np.ndarray
     t: np.ndarray
     dt: np.ndarray
     N: np.ndarray
@@ -106,60 +118,80 @@ class BasisSamples:
     dN1: np.ndarray
     dN2: np.ndarray
 
+    def active(self) -> np.ndarray:
+        """(n, 4) indices of each sample's control points."""
+        return self.first[:, None] + np.arange(DEGREE + 1)
+
     def curve(self, ctrl: np.ndarray) -> tuple[np.ndarray, ...]:
         """Values, rates, accelerations of curves with control points ``ctrl`` (n_ctrl, k).
 
         Returns ``q, qd, qdd`` of shape (n, k) and their derivatives w.r.t. the
-        design knots ``dq, dqd, dqdd`` of shape (n, k, d).  The derivatives
-        w.r.t. the control points are ``N``, ``N1``, ``N2`` (the same for
-        every column of ``ctrl``).
+        design variables ``dq, dqd, dqdd`` of shape (n, k, d).  The derivatives
+        w.r.t. the control points ``active()`` are ``N``, ``N1``, ``N2`` (the
+        same for every column of ``ctrl``).
         """
+        c = np.asarray(ctrl, float)[self.active()]                       # (n, 4, k)
         ein = np.einsum
-        return (self.N @ ctrl, self.N1 @ ctrl, self.N2 @ ctrl,
-                ein("nid,ik->nkd", self.dN, ctrl), ein("nid,ik->nkd", self.dN1, ctrl),
-                ein("nid,ik->nkd", self.dN2, ctrl))
+        return (ein("ni,nik->nk", self.N, c), ein("ni,nik->nk", self.N1, c), ein("ni,nik->nk", self.N2, c),
+                ein("nid,nik->nkd", self.dN, c), ein("nid,nik->nkd", self.dN1, c),
+                ein("nid,nik->nkd", self.dN2, c))
+
+    def dense(self, n_ctrl: int, order: int = 0) -> np.ndarray:
+        """The basis (order 0), its rate (1) or acceleration (2) as a dense (n, n_ctrl) matrix (fits and tests)."""
+        out = np.zeros((len(self.first), n_ctrl))
+        np.put_along_axis(out, self.active(), (self.N, self.N1, self.N2)[order], axis=1)
+        return out
 
 
-def basis_samples(knots: np.ndarray, dknots: np.ndarray, span: np.ndarray, frac: np.ndarray) -> BasisSamples:
+def window_derivatives(dknots: np.ndarray, span: np.ndarray) -> np.ndarray:
+    """``d knots[span - 3 .. span + 4] / d design variables`` (n, WINDOW, d) from the whole vector's (m, d)."""
+    return np.asarray(dknots, float)[np.asarray(span, int)[:, None] - DEGREE + np.arange(WINDOW)]
+
+
+def basis_samples(knots: np.ndarray, dwindow: np.ndarray, span: np.ndarray, frac: np.ndarray) -> BasisSamples:
     """Cubic basis functions (and time derivatives) at samples fixed to knot spans.
+
+    The Cox-de Boor recursion runs on each sample's ``WINDOW`` knots only, in forward-mode
+    differentiation w.r.t. the design variables.
 
     Parameters
     ----------
     knots : ndarray, shape (m,)
         Full clamped knot vector [s]; ``m - 4`` control points.
-    dknots : ndarray, shape (m, d)
-        ``d knots / d design knots``: the knots are functions of ``d`` design
-        variables (stage boundaries).
+    dwindow : ndarray, shape (n, WINDOW, d), or None
+        ``d knots[span - 3 .. span + 4] / d design variables`` per sample (``window_derivatives`` makes it
+        from the whole vector's derivative); None: no design derivatives (d = 0).
     span : ndarray of int, shape (n,)
         Knot span of each sample: ``knots[span] <= t <= knots[span + 1]``, a
-        span of nonzero width.
+        span of nonzero width, ``3 <= span <= m - 5``.
     frac : ndarray, shape (n,)
         Position of each sample in its span, in [0, 1].
     """
     knots = np.asarray(knots, float)
-    dknots = np.asarray(dknots, float)
     span = np.asarray(span, int)
     frac = np.asarray(frac, float)
-    n, m, d = len(span), len(knots), dknots.shape[1]
-    if np.any(knots[span + 1] <= knots[span]):
+    n, m = len(span), WINDOW
+    dwindow = np.zeros((n, WINDOW, 0)) if dwindow is None else np.asarray(dwindow, float)
+    d = dwindow.shape[2]
+    if np.any(span < DEGREE) or np.any(span > len(knots) - DEGREE - 2) or \
+            np.any(knots[np.minimum(span + 1, len(knots) - 1)] <= knots[span]):
         raise ValueError("every sample must lie in a knot span of nonzero width")
-    k = _Dual(np.broadcast_to(knots, (n, m)), np.broadcast_to(dknots, (n, m, d)))
-    t_lo = _Dual(knots[span], dknots[span])
-    t_hi = _Dual(knots[span + 1], dknots[span + 1])
-    fr = _Dual(frac, np.zeros((n, d)))
-    t = t_lo + fr * (t_hi - t_lo)
-    tt = _Dual(t.val[:, None], t.tan[:, None, :])
-    # degree 0: indicator of the sample's span, constant
+    kw = knots[span[:, None] - DEGREE + np.arange(WINDOW)]             # (n, 8)
+    k = _Dual(kw, dwindow)
+    t_lo, t_hi = k.slice(slice(DEGREE, DEGREE + 1)), k.slice(slice(DEGREE + 1, DEGREE + 2))
+    fr = _Dual(frac[:, None], np.zeros((n, 1, d)))
+    t = t_lo + fr * (t_hi - t_lo)                                       # (n, 1)
+    # degree 0: indicator of the sample's span (local index 3), constant
     N0 = np.zeros((n, m - 1))
-    N0[np.arange(n), span] = 1.0
+    N0[:, DEGREE] = 1.0
     levels = [_Dual(N0, np.zeros((n, m - 1, d)))]
     for p in range(1, DEGREE + 1):
         prev = levels[-1]
         cnt = m - p - 1
         ki, kip = k.slice(slice(0, cnt)), k.slice(slice(p, p + cnt))
         ki1, kip1 = k.slice(slice(1, 1 + cnt)), k.slice(slice(p + 1, p + 1 + cnt))
-        left = _bcast(tt, cnt) - ki
-        right = kip1 - _bcast(tt, cnt)
+        left = _bcast(t, cnt) - ki
+        right = kip1 - _bcast(t, cnt)
         a = (left * prev.slice(slice(0, cnt))).safe_div(kip - ki)
         b = (right * prev.slice(slice(1, 1 + cnt))).safe_div(kip1 - ki1)
         levels.append(a + b)
@@ -167,10 +199,12 @@ def basis_samples(knots: np.ndarray, dknots: np.ndarray, span: np.ndarray, frac:
     N1_2 = _derivative(levels[1], k, DEGREE - 1, m)           # dN_{i,2}/dt
     N2_3 = _derivative(N1_2, k, DEGREE, m)                    # d2N_{i,3}/dt2
     N3 = levels[3]
-    return BasisSamples(t.val, t.tan, N3.val, N1_3.val, N2_3.val, N3.tan, N1_3.tan, N2_3.tan)
+    return BasisSamples(span - DEGREE, t.val[:, 0], t.tan[:, 0], N3.val, N1_3.val, N2_3.val,
+                        N3.tan, N1_3.tan, N2_3.tan)
 
 
 def _bcast(tt: _Dual, cnt: int) -> _Dual:
+    """A (n, 1) dual broadcast to (n, cnt)."""
     n, d = tt.tan.shape[0], tt.tan.shape[-1]
     return _Dual(np.broadcast_to(tt.val, (n, cnt)), np.broadcast_to(tt.tan, (n, cnt, d)))
 

@@ -49,12 +49,13 @@ def finite_difference_jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.nd
 
 def check_jacobian(name: str, fun: Callable, jac: Callable, x: np.ndarray, rtol: float = 1e-6,
                    step: float = 1e-6, floor: float = 1e-8, columns: np.ndarray | None = None) -> JacobianCheck:
-    """Compare ``jac(x)`` (shape (m, n)) with central differences of ``fun`` at ``x``.
+    """Compare ``jac(x)`` (shape (m, n), dense or scipy.sparse) with central differences of ``fun`` at ``x``.
 
     ``columns`` restricts the comparison to some columns (a cheaper check).
     """
     fd = finite_difference_jacobian(fun, x, step, columns)
-    an = np.asarray(jac(np.asarray(x, float)), float).reshape(fd.shape[0], -1)
+    an = jac(np.asarray(x, float))
+    an = np.asarray(an.toarray() if hasattr(an, "toarray") else an, float).reshape(fd.shape[0], -1)
     if columns is not None:
         an = an[:, np.asarray(columns, int)]
     diff = np.abs(an - fd)

@@ -392,13 +392,13 @@ def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndar
     """Design vector of the template fitted to the spline basis, within the bounds ``lower``/``upper``."""
     durations = initial_durations(scenario)
     template = Template(scenario, body, durations)
-    knots, dknots = layout.knots(durations)
+    knots = layout.knots(durations)
     n_spans = layout.n_spans
     span = np.repeat(np.arange(3, 3 + n_spans), FIT_SAMPLES_PER_SPAN)
     frac = np.tile(np.linspace(0.0, 1.0, FIT_SAMPLES_PER_SPAN), n_spans)
-    basis = basis_samples(knots, dknots, span, frac)
+    basis = basis_samples(knots, None, span, frac)
     poses = np.array([template.pose(t) for t in basis.t])
-    ctrl, *_ = np.linalg.lstsq(basis.N, poses, rcond=None)
+    ctrl, *_ = np.linalg.lstsq(basis.dense(layout.n_ctrl), poses, rcond=None)
     x = layout.join(ctrl, durations)
     return np.clip(x, lower, upper), template
 

@@ -1,16 +1,22 @@
 """The IPOPT backend (cyipopt): sparse Jacobians, a damped Gauss-Newton Hessian, acceptable-stop options.
 
 ``solve.solve`` calls ``run_ipopt`` with the scaled problem and its tracker
-(best point, progress log, stall rule).  The sparsity of the constraint
-Jacobian comes from ``_structure``: a row touches its own sample's 4 control
-points and the durations, unless its term says ``dense``.
+(best point, progress log, stall rule).  IPOPT is given the true sparsity:
+the constraint Jacobian's from ``_structure`` (each term's ``structure``: a
+row touches its samples' 4 control points and a few end times), the cost
+Hessian's from ``Layout.hessian`` (one block per knot span).  A trial point
+whose stages would not last (``DegenerateStages``) is an evaluation error,
+after which IPOPT shortens its step.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import functools
 
-from pipeline.formulation import Problem
+import numpy as np
+from scipy import sparse
+
+from pipeline.formulation import DegenerateStages, Problem
 
 
 class BackendUnavailable(RuntimeError):
@@ -31,38 +37,29 @@ DAMPING_GOOD = 3
 
 
 def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
-    """Sparsity of the constraint Jacobian: a row touches the 4 control points of each of its samples
-    (``Term.row_samples``) and the durations, or everything (``Term.dense``)."""
-    lay = problem.layout
-    spans = problem.samples.span
-    dur = np.arange(lay.n_ctrl_vars, lay.n)
+    """Sparsity of the constraint Jacobian: the columns each row of each term may touch (``Term.structure``)."""
     rows, cols, blocks, offset = [], [], [], 0
     for term in problem.constraints:
-        term_rows = term.rows()
-        per_row = None if term.dense else term.row_samples()
-        for r in range(len(term_rows)):
-            if per_row is None:
-                c = np.arange(lay.n)
-            else:
-                blocks_of = [np.arange((spans[s] - 3) * lay.n_coord, (spans[s] + 1) * lay.n_coord) for s in per_row[r]]
-                c = np.concatenate([np.unique(np.concatenate(blocks_of)), dur])
+        per_row = term.structure()
+        for r, c in enumerate(per_row):
             rows.append(np.full(len(c), offset + r))
-            cols.append(c)
-        blocks.append((term, offset, len(term_rows)))
-        offset += len(term_rows)
+            cols.append(np.asarray(c, int))
+        blocks.append((term, offset, len(per_row)))
+        offset += len(per_row)
     return np.concatenate(rows), np.concatenate(cols), blocks
 
 
-def _hessian_structure(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """Lower-triangle sparsity of the cost Hessian: control points within the cubic's support
-    (index distance <= 3) couple; the durations couple with everything."""
-    lay = problem.layout
-    idx = np.arange(lay.n)
-    ctrl_of = np.where(idx < lay.n_ctrl_vars, idx // lay.n_coord, -100)
-    rows, cols = np.tril_indices(lay.n)
-    is_dur = (rows >= lay.n_ctrl_vars) | (cols >= lay.n_ctrl_vars)
-    keep = is_dur | (np.abs(ctrl_of[rows] - ctrl_of[cols]) <= 3)
-    return rows[keep], cols[keep]
+def _evaluation_error(fn):
+    """An IPOPT callback in which a degenerate trial point is an evaluation error (IPOPT cuts the step)."""
+    import cyipopt
+
+    @functools.wraps(fn)
+    def wrapped(*args):
+        try:
+            return fn(*args)
+        except DegenerateStages as exc:
+            raise cyipopt.CyIpoptEvaluationError(str(exc)) from None
+    return wrapped
 
 
 class _Damping:
@@ -113,37 +110,41 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
         scale.append(np.full(len(tlo), s))
     cl, cu, scale = (np.concatenate(a) for a in (cl, cu, scale))
     count = [0]
-    tril = _hessian_structure(problem)
+    hess = problem.layout.hessian
     damping = _Damping()
 
     class _NLP:
+        @_evaluation_error
         @tracker.guard
         def objective(self, x):
             return nlp.f(x)[0]
 
+        @_evaluation_error
         @tracker.guard
         def gradient(self, x):
             return nlp.f(x)[1]
 
+        @_evaluation_error
         @tracker.guard
         def constraints(self, x):
             return np.concatenate([tv.value for _, tv, _, _ in problem.constraint_values(x)]) / scale
 
+        @_evaluation_error
         @tracker.guard
         def jacobian(self, x):
-            jac = np.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)])
-            return jac[rows, cols] / scale[rows]
+            jac = sparse.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)], format="csr")
+            return np.asarray(jac[rows, cols]).ravel() / scale[rows]
 
         def jacobianstructure(self):
             return rows, cols
 
         def hessianstructure(self):
-            return tril
+            return hess.rows, hess.cols
 
         def hessian(self, x, lagrange, obj_factor):
             H = nlp.f_scale * problem.cost_hessian(x)
-            H[np.diag_indices_from(H)] += damping.value * np.abs(np.diag(H)).max()
-            return obj_factor * H[tril]
+            H[hess.diagonal] += damping.value * np.abs(H[hess.diagonal]).max()
+            return obj_factor * H
 
         def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                          regularization_size, alpha_du, alpha_pr, ls_trials):

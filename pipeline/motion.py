@@ -45,7 +45,7 @@ class Motion:
     def of_solution(cls, problem, x: np.ndarray) -> Motion:
         """The motion of a design vector of ``problem`` (``pipeline.formulation.Problem``)."""
         ctrl, durations = problem.layout.split(x)
-        knots, _ = problem.layout.knots(durations)
+        knots = problem.layout.knots(durations)
         return cls(problem.scenario, problem.body, knots, ctrl, durations, problem.samples.per_stage)
 
     @property

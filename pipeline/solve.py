@@ -94,7 +94,7 @@ class _Scaled:
         for term, idx, s in self.rows_eq:
             _, tv, lo, _ = vals[term.name]
             out_v.append((tv.value[idx] - lo[idx]) / s)
-            out_j.append(tv.jac[idx] / s)
+            out_j.append(tv.jac[idx].toarray() / s)
         return np.concatenate(out_v), np.vstack(out_j)
 
     def ineq(self, x):
@@ -103,7 +103,7 @@ class _Scaled:
         for term, ilo, ihi, s in self.rows_in:
             _, tv, lo, hi = vals[term.name]
             out_v += [(tv.value[ilo] - lo[ilo]) / s, (hi[ihi] - tv.value[ihi]) / s]
-            out_j += [tv.jac[ilo] / s, -tv.jac[ihi] / s]
+            out_j += [tv.jac[ilo].toarray() / s, -tv.jac[ihi].toarray() / s]
         return np.concatenate(out_v), np.vstack(out_j)
 
 

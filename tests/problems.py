@@ -39,7 +39,8 @@ def formulation_case(term_name: str, form: str = "per-sample"):
         problem._cache = None
         x = x0 + rng.normal(0.0, 0.01, x0.shape)
         lay = problem.layout
-        x[lay.n_ctrl_vars:] = x0[lay.n_ctrl_vars:] * rng.uniform(0.9, 1.1, lay.n_stages)
+        ctrl, _ = lay.split(x)
+        x = lay.join(ctrl, lay.split(x0)[1] * rng.uniform(0.9, 1.1, lay.n_stages))
         terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
         if term_name == "cost":
             return (lambda z: np.array([problem.cost(z)[0]]), lambda z: problem.cost(z)[1][None, :], x)

@@ -6,15 +6,25 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from pipeline.bspline import basis_samples, clamped_knot_vector, locate
+from pipeline.bspline import WINDOW, basis_samples, clamped_knot_vector, locate, window_derivatives
 
 BREAKS = np.array([0.0, 0.13, 0.5, 0.62, 1.1, 1.4, 2.0])
+
+
+class Dense:
+    """A BasisSamples with its local arrays spread over all control points (n, n_ctrl) and design knots."""
+
+    def __init__(self, b, n_ctrl):
+        self.t, self.dt = b.t, b.dt
+        self.N, self.N1, self.N2 = (b.dense(n_ctrl, k) for k in range(3))
+        self.dN = np.zeros((len(b.t), n_ctrl, b.dN.shape[2]))
+        np.put_along_axis(self.dN, b.active()[:, :, None], b.dN, axis=1)
 
 
 def samples_at(breaks, t):
     knots, dknots = clamped_knot_vector(breaks)
     span, frac = locate(knots, t)
-    return knots, basis_samples(knots, dknots, span, frac)
+    return knots, Dense(basis_samples(knots, window_derivatives(dknots, span), span, frac), len(knots) - 4)
 
 
 def test_partition_of_unity_and_its_derivatives():
@@ -81,13 +91,32 @@ def test_clamped_ends_interpolate_the_end_control_points():
 def test_samples_move_with_the_knots():
     knots, dknots = clamped_knot_vector(BREAKS)
     span, frac = np.array([3, 5, 8]), np.array([0.0, 0.5, 1.0])
-    b = basis_samples(knots, dknots, span, frac)
+    b = basis_samples(knots, window_derivatives(dknots, span), span, frac)
     np.testing.assert_allclose(b.t, knots[span] + frac * (knots[span + 1] - knots[span]))
     expected = dknots[span] + frac[:, None] * (dknots[span + 1] - dknots[span])
     np.testing.assert_allclose(b.dt, expected)
 
 
+def test_the_basis_is_local():
+    """A sample's basis depends only on the six knots ``span - 2 .. span + 3``: moving one outside them
+    changes nothing, moving one inside does; ``window_derivatives`` picks the WINDOW rows."""
+    knots, dknots = clamped_knot_vector(BREAKS)
+    span, frac = np.array([5]), np.array([0.3])
+    b = basis_samples(knots, window_derivatives(dknots, span), span, frac)
+    assert b.first[0] == 2 and b.N.shape == (1, 4) and window_derivatives(dknots, span).shape[1] == WINDOW
+    for outside in (2, 9):                        # span 5 depends on knots 3 .. 8
+        far = knots.copy()
+        far[outside] += 0.02
+        b2 = basis_samples(far, None, span, frac)
+        np.testing.assert_allclose(np.concatenate([b2.N, b2.N1, b2.N2]), np.concatenate([b.N, b.N1, b.N2]),
+                                   rtol=1e-13, atol=1e-13)
+    for inside in (3, 8):
+        moved = knots.copy()
+        moved[inside] += 0.02
+        assert np.abs(basis_samples(moved, None, span, frac).N - b.N).max() > 1e-6
+
+
 def test_rejects_samples_in_empty_spans():
     knots, dknots = clamped_knot_vector(BREAKS)
     with pytest.raises(ValueError):
-        basis_samples(knots, dknots, np.array([1]), np.array([0.5]))
+        basis_samples(knots, None, np.array([1]), np.array([0.5]))

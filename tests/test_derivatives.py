@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pipeline.bspline import BasisSamples, basis_samples, clamped_knot_vector
+from pipeline.bspline import BasisSamples, basis_samples, clamped_knot_vector, window_derivatives
 from pipeline.derivcheck import check_jacobian
 from pipeline.kinematics import KinematicsData
 from pipeline.torques import JointTorques, joint_torques
@@ -144,7 +144,7 @@ def spline_knot_case(order: int):
 
         def curve(x):
             knots, dknots = clamped_knot_vector(x)
-            return basis_samples(knots, dknots, span, frac).curve(ctrl)
+            return basis_samples(knots, window_derivatives(dknots, span), span, frac).curve(ctrl)
 
         def fun(x):
             return curve(x)[order].ravel()
@@ -161,14 +161,14 @@ def spline_ctrl_case(order: int):
     def build(rng, body, kin):
         breaks, span, frac, ctrl = _spline_setup(rng)
         knots, dknots = clamped_knot_vector(breaks)
-        b = basis_samples(knots, dknots, span, frac)
+        b = basis_samples(knots, window_derivatives(dknots, span), span, frac)
         shape = ctrl.shape
 
         def fun(x):
             return b.curve(x.reshape(shape))[order].ravel()
 
         def jac(x):
-            basis = (b.N, b.N1, b.N2)[order]
+            basis = b.dense(shape[0], order)
             return np.kron(basis, np.eye(shape[1]))   # rows (sample, column), cols (ctrl, column)
 
         return fun, jac, ctrl.ravel()
@@ -232,7 +232,7 @@ def test_gauss_newton_hessian_is_exact_for_quadratic_terms(name):
 
     from pipeline.derivcheck import finite_difference_jacobian
     fd = finite_difference_jacobian(grad, x0, columns=cols)[: lay.n_ctrl_vars]
-    gn = term.gauss_newton(problem.evaluate(x0))[: lay.n_ctrl_vars][:, cols]
+    gn = lay.hessian.matrix(term.gauss_newton(problem.evaluate(x0))).toarray()[: lay.n_ctrl_vars][:, cols]
     assert np.abs(fd - gn).max() <= 1e-5 * np.abs(gn).max()
 
 

@@ -89,7 +89,7 @@ def _outside_structure(problem, x) -> dict:
     declared[rows, cols] = True
     out = {}
     for term, offset, count in blocks:
-        jac = term.evaluate(problem.evaluate(x)).jac
+        jac = term.evaluate(problem.evaluate(x)).jac.toarray()
         out[term.name] = int(((jac != 0) & ~declared[offset:offset + count]).sum())
     return out
 
@@ -145,15 +145,66 @@ def test_span_blocked_gauss_newton_equals_the_dense_product():
     rows = np.repeat(np.arange(len(problem.samples)), 3)
     gq, gqd, gqdd = (rng.normal(size=(len(rows), problem.layout.n_coord)) for _ in range(3))
     w = rng.uniform(0.1, 1.0, len(rows))
+    matrix = problem.layout.hessian.matrix
     for args in ((gq,), (gq, gqd), (gq, gqd, gqdd)):
-        g = ev.chain(rows, *args)
+        g = ev.chain(rows, *args).toarray()
         dense = (g * w[:, None]).T @ g
-        assert np.abs(ev.gauss_newton(rows, w, *args) - dense).max() <= 1e-12 * np.abs(dense).max()
+        assert np.abs(matrix(ev.gauss_newton(rows, w, *args)).toarray() - dense).max() <= 1e-12 * np.abs(dense).max()
     from pipeline.formulation.effort import normalized_torques
     _, dr = normalized_torques(ev)
     n, joints = dr["q"].shape[:2]
     g = ev.chain(np.repeat(np.arange(n), joints), *(dr[k].reshape(n * joints, -1) for k in ("q", "qd", "qdd")))
+    g = g.toarray()
     c = np.repeat(2.0 * problem.samples.weight * ev.dt, joints)
     dense = (g * c[:, None]).T @ g
     effort = next(t for _, t in problem.costs if t.name == "effort")
-    assert np.abs(effort.gauss_newton(ev) - dense).max() <= 1e-12 * np.abs(dense).max()
+    assert np.abs(matrix(effort.gauss_newton(ev)).toarray() - dense).max() <= 1e-12 * np.abs(dense).max()
+
+
+def _walk(steps: int):
+    """A level walk of ``steps`` steps (``1 + 2 * steps`` stages), 0.5 m and 0.65 s each."""
+    from pipeline.scenario import parse_scenario
+
+    pattern = ["LDS"] + [s for i in range(steps) for s in (("LSS", "RDS") if i % 2 == 0 else ("RSS", "LDS"))]
+    return parse_scenario({"name": f"walk-{steps}", "stepping": {"pattern": pattern, "total_time": 0.65 * steps},
+                           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
+                                        {"point": "l_toe", "at": "end", "x": 0.5 * steps}]}, "inline")
+
+
+def test_jacobian_and_hessian_nonzeros_per_row_do_not_grow_with_the_stages():
+    """The local formulation (issue 13): every constraint row touches 52 control-point columns and a few end
+    times, and every Hessian row a few spans' worth, however long the walk; counted both on the declared
+    structure IPOPT gets and on the Jacobian's actual nonzeros at the initial guess."""
+    from pipeline.ipopt_backend import _structure
+    from pipeline.predict import build_problem
+
+    per_row = {}
+    for steps in (2, 4, 8, 16):
+        problem, x0, _ = build_problem(_walk(steps))
+        rows, cols, _ = _structure(problem)
+        declared = np.bincount(rows).max()
+        actual = max(np.diff(tv.jac.indptr).max() for _, tv, _, _ in problem.constraint_values(x0))
+        hess = problem.layout.hessian.matrix(np.ones(len(problem.layout.hessian.rows)))
+        per_row[len(problem.stages)] = (declared, actual, np.diff(hess.indptr).max(), problem.layout.n)
+    # from 9 stages on the same; the 5-stage walk's steady rows (first and last sample) share end times
+    longer = list(per_row.values())[1:]
+    for k in range(3):
+        assert len({v[k] for v in longer}) == 1 and per_row[5][k] <= longer[0][k], per_row
+    assert longer[0][0] <= 13 * 4 * 2 + 2 * 4, per_row                     # a steady row: 2 samples
+    assert longer[0][1] <= 13 * 4 + 4 and longer[-1][2] < longer[-1][3] / 4, per_row
+
+
+def test_the_nonzero_count_would_see_dense_duration_columns():
+    """Negative control: with the durations (not the end times) as variables, a sample's row would touch every
+    earlier stage's column; the same count on such a row grows with the stages."""
+    from pipeline.predict import build_problem
+
+    counts = []
+    for steps in (2, 8):
+        problem, _, _ = build_problem(_walk(steps))
+        lay = problem.layout
+        last = len(problem.samples) - 1
+        window = problem.sample_columns[last]
+        cumulative = np.arange(lay.n_ctrl_vars, lay.n)              # d t_last / d durations: all of them
+        counts.append((len(window), len(np.union1d(window[window < lay.n_ctrl_vars], cumulative))))
+    assert counts[0][0] == counts[1][0] and counts[1][1] > counts[0][1]

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, load_body
-from pipeline.bspline import basis_samples, clamped_knot_vector
+from pipeline.bspline import basis_samples, clamped_knot_vector, window_derivatives
 from pipeline.kinematics import Kinematics
 from pipeline.torques import joint_torques
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
@@ -65,10 +65,12 @@ def test_spline_basis_is_finite_and_sums_to_one(spans, seed, n):
     rng = np.random.default_rng(seed)
     span = rng.integers(3, 3 + len(spans), n)
     frac = rng.uniform(0.0, 1.0, n)
-    b = basis_samples(knots, dknots, span, frac)
-    assert b.N.shape == b.N1.shape == b.N2.shape == (n, len(knots) - 4)
+    b = basis_samples(knots, window_derivatives(dknots, span), span, frac)
+    assert b.N.shape == b.N1.shape == b.N2.shape == (n, 4) and b.dN.shape == (n, 4, len(breaks))
     assert np.all(np.isfinite(b.N)) and np.all(np.isfinite(b.N1)) and np.all(np.isfinite(b.N2))
+    assert np.all(np.isfinite(b.dN)) and np.all(np.isfinite(b.dN2))
     assert np.allclose(b.N.sum(axis=1), 1.0) and np.allclose(b.N1.sum(axis=1), 0.0, atol=1e-8)
     ctrl = rng.normal(size=(len(knots) - 4, 13))
-    q = b.N @ ctrl
+    q = b.dense(len(knots) - 4) @ ctrl
+    np.testing.assert_allclose(q, b.curve(ctrl)[0], atol=1e-12)
     assert q.shape == (n, 13) and np.all(np.isfinite(q))

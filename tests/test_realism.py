@@ -17,7 +17,7 @@ def _motion(pelvis_x, knee=-0.3, trunk=-0.1, hip=0.2):
     """A walk-pattern motion with fixed joint angles and ``pelvis_x(t)`` given at the Greville abscissae."""
     problem, x0, _ = build_problem(load_scenario("walk"))
     _, durations = problem.layout.split(x0)
-    knots, _ = problem.layout.knots(durations)
+    knots = problem.layout.knots(durations)
     body = problem.body
     ctrl = np.zeros((problem.layout.n_ctrl, body.n_coordinates))
     greville = np.array([knots[i + 1:i + 4].mean() for i in range(problem.layout.n_ctrl)])

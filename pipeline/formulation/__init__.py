@@ -3,14 +3,14 @@
 Modules, one concept each:
 
 - ``options``: the formulation choices (scenario key ``formulation``);
-- ``layout``: the design vector's layout and the samples (Eq. 8-9, 14);
+- ``layout``: the design vector's layout, its sparsity and the samples (Eq. 8-9, 14);
 - ``evaluation``: everything one design vector implies, shared by all terms;
 - ``term``: the contract of a term and the one ``REGISTRY`` of them;
 - ``costs``: stability (Eq. 15-16) and the regularizations;
 - ``effort``: joint torques over strength, as a cost and an optional limit;
 - ``support``: ZMP in the base of support (Eq. 18), normal force, friction;
 - ``contact``: stance height (Eq. 20), no slip (Eq. 19), clearance;
-- ``boundary``: start/end positions (Eq. 21), total time;
+- ``boundary``: start/end positions (Eq. 21), total time, stage durations, end states;
 - ``integral``: the paper's aggregated form of a constraint (Eq. 10);
 - ``problem``: the NLP of one scenario, built from the registry.
 
@@ -19,11 +19,11 @@ shared ``Evaluation`` and states its bounds ``lower <= g(x) <= upper``;
 constants live in the bounds.
 """
 
-from pipeline.formulation.boundary import Boundary, TotalTime
+from pipeline.formulation.boundary import Boundary, StageDurations, TotalTime
 from pipeline.formulation.contact import Clearance, NoSlip, StanceHeight
 from pipeline.formulation.costs import ComAccelerationCost, PostureCost, SmoothnessCost, StabilityCost
 from pipeline.formulation.effort import EffortCost, StrengthLimit
-from pipeline.formulation.evaluation import Evaluation
+from pipeline.formulation.evaluation import DegenerateStages, Evaluation
 from pipeline.formulation.integral import Integral
 from pipeline.formulation.layout import Layout, Samples, samples_per_stage
 from pipeline.formulation.options import CONSTRAINT_FORMS, Options, formulation_keys, options_from
@@ -31,8 +31,9 @@ from pipeline.formulation.problem import BOUNDS_TOLERANCE, Problem
 from pipeline.formulation.support import MARGIN_RAMP, Friction, NormalForce, ZMPSupport
 from pipeline.formulation.term import REGISTRY, NonFiniteError, Term, TermValue, register, terms, time_integral
 
-__all__ = ["BOUNDS_TOLERANCE", "CONSTRAINT_FORMS", "MARGIN_RAMP", "REGISTRY", "Boundary", "Clearance",
-           "ComAccelerationCost", "EffortCost", "Evaluation", "Friction", "Integral", "Layout", "NoSlip",
-           "NonFiniteError", "NormalForce", "Options", "PostureCost", "Problem", "Samples", "SmoothnessCost",
-           "StabilityCost", "StanceHeight", "StrengthLimit", "Term", "TermValue", "TotalTime", "ZMPSupport",
-           "formulation_keys", "options_from", "register", "samples_per_stage", "terms", "time_integral"]
+__all__ = ["BOUNDS_TOLERANCE", "Boundary", "CONSTRAINT_FORMS", "Clearance", "ComAccelerationCost",
+           "DegenerateStages", "EffortCost", "Evaluation", "Friction", "Integral", "Layout", "MARGIN_RAMP",
+           "NoSlip", "NonFiniteError", "NormalForce", "Options", "PostureCost", "Problem", "REGISTRY", "Samples",
+           "SmoothnessCost", "StabilityCost", "StageDurations", "StanceHeight", "StrengthLimit", "Term",
+           "TermValue", "TotalTime", "ZMPSupport", "formulation_keys", "options_from", "register",
+           "samples_per_stage", "terms", "time_integral"]

@@ -1,8 +1,10 @@
-"""Boundary constraints (SPEC section 6): start and end positions of named points (Eq. 21), the total time."""
+"""Boundary constraints (SPEC section 6): start and end positions of named points (Eq. 21), the total time,
+the stage durations' bounds, and the task's end states."""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 
 from pipeline.formulation.term import Term, TermValue, register
 
@@ -47,12 +49,11 @@ class Boundary(Term):
 
 @register
 class TotalTime(Term):
-    """Fixed total time: ``sum of durations = total_time`` [s] (only when the scenario fixes it)."""
+    """Fixed total time: ``T_S = total_time`` [s], the last end time (only when the scenario fixes it)."""
 
     name, unit = "total_time", "s"
     order = 80
     scale, tolerance = 1e-2, 1e-6
-    dense = True
 
     @classmethod
     def applies(cls, problem) -> bool:
@@ -65,11 +66,46 @@ class TotalTime(Term):
         t = self.problem.scenario.total_time
         return np.array([t]), np.array([t])
 
+    def structure(self):
+        return [np.array([self.problem.layout.n - 1])]
+
+    def evaluate(self, ev):
+        n = self.problem.layout.n
+        jac = sparse.csr_array((np.ones(1), np.array([n - 1]), np.array([0, 1])), shape=(1, n))
+        return TermValue(np.array([ev.x[-1]]), jac, self.rows())
+
+
+@register
+class StageDurations(Term):
+    """Each stage's duration within the scenario's bounds: ``lo <= T_j - T_{j-1} <= hi`` [s] (T_0 = 0).
+
+    Linear rows of two entries: the end times are the variables (``pipeline.formulation.layout``).  A row
+    belongs to its stage's first sample.
+    """
+
+    name, unit = "stage_durations", "s"
+    order = 85
+    scale, tolerance = 1e-2, 1e-6
+
+    def rows(self):
+        s = self.problem.samples
+        return np.flatnonzero(s.p == 0)
+
+    def structure(self):
+        lay = self.problem.layout
+        return [np.arange(lay.n_ctrl_vars + max(j - 1, 0), lay.n_ctrl_vars + j + 1) for j in range(lay.n_stages)]
+
+    def bounds(self):
+        return self.problem.duration_bounds()
+
     def evaluate(self, ev):
         lay = self.problem.layout
-        jac = np.zeros((1, lay.n))
-        jac[0, lay.n_ctrl_vars:] = 1.0
-        return TermValue(np.array([ev.durations.sum()]), jac, self.rows())
+        S, c = lay.n_stages, lay.n_ctrl_vars
+        j = np.arange(S)
+        cols = np.concatenate([[c], np.column_stack([c + j[1:] - 1, c + j[1:]]).ravel()])
+        vals = np.concatenate([[1.0], np.tile([-1.0, 1.0], S - 1)])
+        indptr = np.concatenate([[0], 1 + 2 * j])
+        return TermValue(ev.durations.copy(), sparse.csr_array((vals, cols, indptr), shape=(S, lay.n)), self.rows())
 
 
 def mirrored(coordinates) -> list[int]:
@@ -141,10 +177,9 @@ class TaskStates(Term):
         paired = np.array([other is not None for *_, other in items])
         if np.any(paired):                       # steady rows: minus the (mirrored) start state
             others = np.array([other for *_, other in items if other is not None], int)
-            first = np.zeros(len(others), int)
-            at_start = np.zeros((len(others), k))
-            at_start[np.arange(len(others)), others] = 1.0
-            vel = velocity[paired][:, None]
-            val[paired] -= np.where(velocity[paired], ev.qd[first, others], ev.q[first, others])
-            jac[paired] -= ev.chain(first, at_start * ~vel, at_start * vel)
+            at_start = np.zeros((m, k))           # unpaired rows: zero gradients at the first sample
+            at_start[np.flatnonzero(paired), others] = 1.0
+            vel = velocity[:, None]
+            val[paired] -= np.where(velocity[paired], ev.qd[0, others], ev.q[0, others])
+            jac = jac - ev.chain(np.zeros(m, int), at_start * ~vel, at_start * vel)
         return TermValue(val, jac, rows)

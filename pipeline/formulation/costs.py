@@ -55,7 +55,7 @@ class SmoothnessCost(Term):
         return time_integral(ev, (ev.qdd ** 2).sum(axis=1), np.zeros_like(ev.q), None, 2.0 * ev.qdd)
 
     def gauss_newton(self, ev: Evaluation) -> np.ndarray:
-        return coordinate_gauss_newton(ev, ev.basis.N2, ev.dqdd)
+        return coordinate_gauss_newton(ev, "qdd")
 
 
 @register
@@ -113,22 +113,17 @@ class PostureCost(Term):
         return time_integral(ev, (diff ** 2).sum(axis=1), 2.0 * diff)
 
     def gauss_newton(self, ev: Evaluation) -> np.ndarray:
-        return coordinate_gauss_newton(ev, ev.basis.N, ev.dq)
+        return coordinate_gauss_newton(ev, "q")
 
 
-def coordinate_gauss_newton(ev: Evaluation, basis: np.ndarray, dcurve: np.ndarray) -> np.ndarray:
-    """``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = curve(t_n)`` (13 per sample).
-
-    ``J_n = [basis_n (x) I_13, d curve_n / d durations]``; exact for quadratic terms at fixed durations.
-    """
+def coordinate_gauss_newton(ev: Evaluation, which: str) -> np.ndarray:
+    """``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = q(t_n)`` (``which = "q"``) or ``qdd(t_n)``
+    (``"qdd"``), 13 per sample; exact for quadratic terms at fixed stage times (``Evaluation.gauss_newton``)."""
     pr = ev.problem
-    lay = pr.layout
-    c = 2.0 * pr.samples.weight * ev.dt
-    nc, k = lay.n_ctrl, lay.n_coord
-    H = np.zeros((lay.n, lay.n))
-    H[:lay.n_ctrl_vars, :lay.n_ctrl_vars] = np.kron((basis * c[:, None]).T @ basis, np.eye(k))
-    cross = np.einsum("n,ni,nkd->ikd", c, basis, dcurve).reshape(nc * k, -1)
-    H[:lay.n_ctrl_vars, lay.n_ctrl_vars:] = cross
-    H[lay.n_ctrl_vars:, :lay.n_ctrl_vars] = cross.T
-    H[lay.n_ctrl_vars:, lay.n_ctrl_vars:] = np.einsum("n,nkd,nke->de", c, dcurve, dcurve)
-    return H
+    n, k = ev.q.shape
+    rows = np.repeat(np.arange(n), k)
+    eye = np.tile(np.eye(k), (n, 1))
+    c = np.repeat(2.0 * pr.samples.weight * ev.dt, k)
+    if which == "q":
+        return ev.gauss_newton(rows, c, eye)
+    return ev.gauss_newton(rows, c, np.zeros_like(eye), None, eye)

@@ -6,6 +6,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 
 from pipeline.bspline import basis_samples
 
@@ -13,16 +14,35 @@ if TYPE_CHECKING:
     from pipeline.formulation.problem import Problem
 
 
+class DegenerateStages(ArithmeticError):
+    """A design vector whose stage end times do not increase (a stage of zero or negative duration): the
+    splines are undefined there.  The duration rows (``StageDurations``) keep the iterates away from it;
+    an optimizer's trial step may still land there, and is then refused (IPOPT: an evaluation error)."""
+
+
+#: Shortest stage the splines are evaluated for [s].
+MIN_DURATION_S = 1e-6
+
+
 class Evaluation:
-    """Everything one design vector implies, computed once and shared by all terms."""
+    """Everything one design vector implies, computed once and shared by all terms.
+
+    Derivatives are local (``pipeline.formulation.layout``): a sample's quantities depend on its span's four
+    control points and on ``W`` end times (``time_cols``), so every Jacobian here is sparse: ``chain`` gives
+    a ``scipy.sparse.csr_array`` and ``gauss_newton`` the values of ``Layout.hessian``.
+    """
 
     def __init__(self, problem: Problem, x: np.ndarray) -> None:
         self.x = np.array(x, float)
         lay = problem.layout
         self.ctrl, self.durations = lay.split(self.x)
-        self.knots, dknots = lay.knots(self.durations)
+        if np.any(self.durations < MIN_DURATION_S):
+            j = int(np.argmin(self.durations))
+            raise DegenerateStages(f"stage {j} lasts {self.durations[j]:.3g} s")
+        self.knots = lay.knots(self.durations)
         s = problem.samples
-        self.basis = basis_samples(self.knots, dknots, s.span, s.frac)
+        self.time_cols, window = problem.sample_window
+        self.basis = basis_samples(self.knots, window, s.span, s.frac)
         self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
         self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
         self.zmp = problem.zmp_model.evaluate(self.q, self.qd, self.qdd, derivatives=True)
@@ -49,9 +69,9 @@ class Evaluation:
         p = self.points
         return p.pos[:, k], p.vel[:, k], p.jac[:, k], p.dvel_dq[:, k]
 
-    def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
-              gqdd: np.ndarray | None = None) -> np.ndarray:
-        """Jacobian w.r.t. x of per-sample quantities from their gradients in (q, qd, qdd).
+    def local(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
+              gqdd: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of the Jacobian w.r.t. x of per-sample quantities, in local form.
 
         Parameters
         ----------
@@ -59,53 +79,61 @@ class Evaluation:
             The sample of each quantity.
         gq, gqd, gqdd : ndarray, shape (R, 13)
             Gradients w.r.t. q, qd, qdd at that sample (None = zero).
+
+        Returns
+        -------
+        cols, vals : ndarray, shape (R, 52 + W)
+            The columns each row touches (``Layout.row_columns`` of its sample's span) and the values there.
         """
         b = self.basis
-        jc = gq[:, None, :] * b.N[rows][:, :, None]
+        v = gq[:, None, :] * b.N[rows][:, :, None]
+        t = np.einsum("rk,rkw->rw", gq, self.dq[rows])
         if gqd is not None:
-            jc += gqd[:, None, :] * b.N1[rows][:, :, None]
+            v += gqd[:, None, :] * b.N1[rows][:, :, None]
+            t += np.einsum("rk,rkw->rw", gqd, self.dqd[rows])
         if gqdd is not None:
-            jc += gqdd[:, None, :] * b.N2[rows][:, :, None]
-        return np.concatenate([jc.reshape(len(rows), -1), self._duration_columns(rows, gq, gqd, gqdd)], axis=1)
+            v += gqdd[:, None, :] * b.N2[rows][:, :, None]
+            t += np.einsum("rk,rkw->rw", gqdd, self.dqdd[rows])
+        return self.problem.sample_columns[rows], np.concatenate([v.reshape(len(rows), -1), t], axis=1)
 
-    def _duration_columns(self, rows, gq, gqd, gqdd) -> np.ndarray:
-        """The duration columns (R, n_stages) of ``chain``: the curves' derivatives w.r.t. the durations."""
-        jd = np.einsum("rk,rkd->rd", gq, self.dq[rows])
-        if gqd is not None:
-            jd += np.einsum("rk,rkd->rd", gqd, self.dqd[rows])
-        if gqdd is not None:
-            jd += np.einsum("rk,rkd->rd", gqdd, self.dqdd[rows])
-        return jd
+    def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
+              gqdd: np.ndarray | None = None) -> sparse.csr_array:
+        """The Jacobian (R, n) w.r.t. x of per-sample quantities (``local``), as a CSR array."""
+        cols, vals = self.local(rows, gq, gqd, gqdd)
+        width = cols.shape[1]
+        return sparse.csr_array((vals.ravel(), cols.ravel(), np.arange(len(rows) + 1) * width),
+                                shape=(len(rows), self.problem.layout.n))
+
+    def gradient(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
+                 gqdd: np.ndarray | None = None) -> np.ndarray:
+        """The sum (n,) of the rows of ``chain``: the gradient of a sum of per-sample quantities."""
+        cols, vals = self.local(rows, gq, gqd, gqdd)
+        return np.bincount(cols.ravel(), vals.ravel(), minlength=self.problem.layout.n)
 
     def gauss_newton(self, rows: np.ndarray, weight: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
                      gqdd: np.ndarray | None = None) -> np.ndarray:
-        """``sum_r weight_r J_r^T J_r`` (n, n) for the rows ``J_r = chain(rows, gq, gqd, gqdd)[r]``.
+        """``sum_r weight_r J_r^T J_r`` for the rows ``J_r = chain(rows, gq, gqd, gqdd)[r]``, as the values
+        (nnz,) of ``Layout.hessian``'s lower triangle.
 
-        The same matrix as from ``chain``, built span by span: a sample's row touches only the 4 control
-        points of its span (``Samples.span``) and the durations, so the control-point block is a sum of
-        52 x 52 blocks (13 coordinates x 4 points) instead of a dense ``rows x n`` product.
+        Rows are grouped by their sample's span (same columns): one (52 + W)^2 block per span, all computed
+        by one batched product, scattered with one ``bincount``.
         """
-        pr = self.problem
-        lay = pr.layout
-        k, ncv = lay.n_coord, lay.n_ctrl_vars
-        b = self.basis
-        first = pr.samples.span[rows] - 3                                   # first of the 4 active points
-        active = first[:, None] + np.arange(4)                              # (R, 4)
-        v = gq[:, None, :] * b.N[rows[:, None], active][:, :, None]
-        if gqd is not None:
-            v += gqd[:, None, :] * b.N1[rows[:, None], active][:, :, None]
-        if gqdd is not None:
-            v += gqdd[:, None, :] * b.N2[rows[:, None], active][:, :, None]
-        jd = self._duration_columns(rows, gq, gqd, gqdd)
-        v = v.reshape(len(rows), 4 * k)
-        wv = v * weight[:, None]
-        H = np.zeros((lay.n, lay.n))
-        for f in np.unique(first):
-            sel = first == f
-            c0, c1 = f * k, (f + 4) * k
-            H[c0:c1, c0:c1] += wv[sel].T @ v[sel]
-            cross = wv[sel].T @ jd[sel]
-            H[c0:c1, ncv:] += cross
-            H[ncv:, c0:c1] += cross.T
-        H[ncv:, ncv:] = (jd * weight[:, None]).T @ jd
-        return H
+        pattern = self.problem.layout.hessian
+        _, v = self.local(rows, gq, gqd, gqdd)
+        group = self.problem.samples.span[rows] - 3
+        order = np.argsort(group, kind="stable")
+        g = group[order]
+        used, start, count = np.unique(g, return_index=True, return_counts=True)
+        slot = np.searchsorted(used, g)
+        pad = np.zeros((len(used), count.max(), v.shape[1]))
+        pad[slot, np.arange(len(g)) - start[slot]] = v[order]
+        blocks = np.matmul((pad * _padded(weight[order], slot, start, count)[:, :, None]).transpose(0, 2, 1), pad)
+        lower = pattern.lower[used]
+        return np.bincount(pattern.position[used][lower], blocks[lower], minlength=len(pattern.rows))
+
+
+def _padded(values: np.ndarray, slot: np.ndarray, start: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``values`` (sorted by group) laid out as (groups, max count), zero-padded."""
+    out = np.zeros((len(count), count.max()))
+    out[slot, np.arange(len(values)) - start[slot]] = values
+    return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 
 from pipeline.formulation.term import Term, TermValue
 
@@ -39,8 +40,9 @@ class Integral(Term):
         under = np.maximum(lo - tv.value, 0.0)
         w = self.problem.samples.weight[tv.rows] * ev.dt[tv.rows]
         h = w @ (over ** 2 + under ** 2)
-        jac = (2 * w * (over - under)) @ tv.jac
+        jac = np.asarray(tv.jac.T @ (2 * w * (over - under))).ravel()
         stage = self.problem.samples.stage[tv.rows]
         sq = self.problem.samples.weight[tv.rows] * (over ** 2 + under ** 2) / self.problem.samples.per_stage
-        jac[self.problem.layout.n_ctrl_vars:] += np.bincount(stage, sq, minlength=self.problem.layout.n_stages)
-        return TermValue(np.array([h]), jac[None, :], self.rows())
+        lay = self.problem.layout
+        jac[lay.n_ctrl_vars:] += lay.duration_gradient(np.bincount(stage, sq, minlength=lay.n_stages))
+        return TermValue(np.array([h]), sparse.csr_array(jac[None, :]), self.rows())

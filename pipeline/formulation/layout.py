@@ -1,23 +1,39 @@
-"""The design vector's layout and the samples of the discretization (Eq. 8-9, 14).
+"""The design vector's layout, its sparsity, and the samples of the discretization (Eq. 8-9, 14).
 
-Design vector ``x = [control points (n_ctrl x 13, row-major), stage durations (S)]``.
-The breakpoints of the splines are the stage boundaries, with ``m`` spans per
-stage spaced uniformly inside each stage, so every knot is a linear function
-of the durations.  Samples sit at fixed fractions ``p / n_s`` of each stage
-(Eq. 14) and so move with the knots.
+Design vector ``x = [control points (n_ctrl x 13, row-major), stage end times T_1 .. T_S]`` [rad or m, s]
+(``T_0 = 0``; stage ``j`` lasts ``d_j = T_j - T_{j-1}``).  The breakpoints of
+the splines are the stage boundaries, with ``m`` spans per stage spaced
+uniformly inside each stage, so every knot is a linear function of the two
+end times of its stage.  Samples sit at fixed fractions ``p / n_s`` of each
+stage (Eq. 14) and so move with the knots.
+
+Why end times and not durations (issue 13): a knot is the sum of all earlier
+durations, so with durations as variables every sample depended on every
+earlier duration, the constraint Jacobian had dense columns and the cost
+Hessian dense rows.  With end times, a sample's basis functions depend on its
+span's ``WINDOW`` knots only, and those on a few neighbouring end times
+(``time_window``): every row of every term touches 52 control-point columns
+and at most ``W`` time columns, whatever the number of stages.  The duration
+bounds become the linear rows of ``StageDurations``; the total time one
+column (``TotalTime``).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
-from pipeline.bspline import clamped_knot_vector
+from pipeline.bspline import DEGREE, WINDOW, clamped_knot_vector
+
+#: Control points a sample's row touches (its span's four).
+ACTIVE = DEGREE + 1
 
 
 class Layout:
-    """Slicing of the design vector, in one place."""
+    """Slicing of the design vector and its sparsity, in one place."""
 
     def __init__(self, n_stages: int, spans_per_stage: int, n_coordinates: int) -> None:
         self.n_stages = n_stages
@@ -27,28 +43,106 @@ class Layout:
         self.n_coord = n_coordinates
         self.n_ctrl_vars = self.n_ctrl * n_coordinates
         self.n = self.n_ctrl_vars + n_stages
-        # breaks = B @ [0, cumsum(d)] expanded with uniform sub-knots: breaks = D @ d
+        # breaks = D @ T: break (j, r) = (1 - r/m) T_{j-1} + (r/m) T_j, T_{-1} := 0 (built once, (spans+1) x S)
         D = np.zeros((self.n_spans + 1, n_stages))
         for j in range(n_stages):
             for r in range(spans_per_stage):
                 row = j * spans_per_stage + r
-                D[row, :j] = 1.0
-                D[row, j] = r / spans_per_stage
-        D[-1, :] = 1.0
-        self.breaks_from_durations = D
+                if j > 0:
+                    D[row, j - 1] = 1.0 - r / spans_per_stage
+                D[row, j] += r / spans_per_stage
+        D[-1, -1] = 1.0
+        self.breaks_from_times = D
+        _, dk_db = clamped_knot_vector(np.arange(self.n_spans + 1.0))
+        dknots = dk_db @ D                                              # (knots, S), constant
+        # per span s (3 .. 3 + n_spans - 1): the end times its WINDOW knots depend on, a contiguous run
+        spans = np.arange(DEGREE, DEGREE + self.n_spans)
+        blocks = [dknots[s - DEGREE:s - DEGREE + WINDOW].copy() for s in spans]
+        for b in blocks:                  # the window's outer two knots cancel (``bspline.WINDOW``)
+            b[[0, -1]] = 0.0
+        used = [np.flatnonzero(np.any(b != 0.0, axis=0)) for b in blocks]
+        width = max(len(u) for u in used)
+        self.time_width = width
+        start = np.array([min(max(u[0] if len(u) else 0, 0), n_stages - width) for u in used])
+        self._window_start = start                                      # per span group
+        self._window = np.stack([b[:, a:a + width] for b, a in zip(blocks, start, strict=True)])   # (G, 8, W)
 
+    # --- the design vector ---------------------------------------------------------
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Control points (n_ctrl, 13) and stage durations (S,) [s] of a design vector."""
-        return x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord), x[self.n_ctrl_vars:]
+        return x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord), np.diff(x[self.n_ctrl_vars:], prepend=0.0)
+
+    def times(self, x: np.ndarray) -> np.ndarray:
+        """Stage end times ``T_1 .. T_S`` (S,) [s] of a design vector."""
+        return x[self.n_ctrl_vars:]
 
     def join(self, ctrl: np.ndarray, durations: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.asarray(ctrl, float).ravel(), np.asarray(durations, float)])
+        """The design vector of control points (n_ctrl, 13) and stage durations (S,) [s]."""
+        return np.concatenate([np.asarray(ctrl, float).ravel(), np.cumsum(np.asarray(durations, float))])
 
-    def knots(self, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Full clamped knot vector [s] and its derivative w.r.t. the durations."""
-        breaks = self.breaks_from_durations @ durations
-        knots, dk_db = clamped_knot_vector(breaks)
-        return knots, dk_db @ self.breaks_from_durations
+    def knots(self, durations: np.ndarray) -> np.ndarray:
+        """Full clamped knot vector [s] of stage durations (S,)."""
+        knots, _ = clamped_knot_vector(self.breaks_from_times @ np.cumsum(np.asarray(durations, float)))
+        return knots
+
+    def duration_gradient(self, g: np.ndarray) -> np.ndarray:
+        """Gradient w.r.t. the end times (S,) of a function with gradient ``g`` (S,) w.r.t. the durations
+        (``d_j = T_j - T_{j-1}``: ``dF/dT_j = g_j - g_{j+1}``)."""
+        return g - np.append(g[1:], 0.0)
+
+    # --- sparsity ------------------------------------------------------------------
+    def time_window(self, span: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For samples in knot spans ``span`` (n,): the columns of x of the end times their basis depends on
+        (n, W) and ``d knots[span - 3 .. span + 4] / d those times`` (n, WINDOW, W)."""
+        g = np.asarray(span, int) - DEGREE
+        cols = self.n_ctrl_vars + self._window_start[g][:, None] + np.arange(self.time_width)
+        return cols, self._window[g]
+
+    def row_columns(self, span: np.ndarray) -> np.ndarray:
+        """The columns of x a sample in knot span ``span`` touches (n, 52 + W): its four control points'
+        coordinates, then its end times (ascending, so a row of them is a canonical CSR row)."""
+        span = np.asarray(span, int)
+        ctrl = (span[:, None] - DEGREE) * self.n_coord + np.arange(ACTIVE * self.n_coord)
+        return np.concatenate([ctrl, self.time_window(span)[0]], axis=1)
+
+    @functools.cached_property
+    def hessian(self) -> HessianPattern:
+        """The cost Hessian's sparsity: each span's (52 + W)^2 block, and the diagonal (``HessianPattern``)."""
+        n = self.n
+        cols = self.row_columns(np.arange(DEGREE, DEGREE + self.n_spans))         # (G, c)
+        a, b = cols[:, :, None], cols[:, None, :]
+        lower = np.broadcast_to(a >= b, (len(cols), cols.shape[1], cols.shape[1]))
+        keys = (a * n + b)[lower]
+        diag = np.arange(n) * (n + 1)
+        uniq = np.unique(np.concatenate([keys, diag]))
+        position = np.full(lower.shape, -1)
+        position[lower] = np.searchsorted(uniq, keys)
+        rows, columns = np.divmod(uniq, n)
+        return HessianPattern(rows, columns, position, lower, np.searchsorted(uniq, diag), n)
+
+
+@dataclass(frozen=True)
+class HessianPattern:
+    """Lower-triangle sparsity of the cost Hessian and where each span's block goes in it.
+
+    ``rows``, ``cols`` (nnz,): the entries (row >= col); ``position`` (G, c, c): index into them of entry
+    (a, b) of span group ``G``'s block over ``Layout.row_columns`` (-1 above the diagonal, ``lower``
+    False), so a block's lower half scatters with one ``bincount``; ``diagonal`` (n,): the diagonal's.
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    position: np.ndarray
+    lower: np.ndarray
+    diagonal: np.ndarray
+    n: int
+
+    def matrix(self, values: np.ndarray):
+        """The symmetric (n, n) matrix (``scipy.sparse.csr_array``) of lower-triangle ``values`` (nnz,)."""
+        off = self.rows != self.cols
+        r = np.concatenate([self.rows, self.cols[off]])
+        c = np.concatenate([self.cols, self.rows[off]])
+        return sparse.csr_array((np.concatenate([values, values[off]]), (r, c)), shape=(self.n, self.n))
 
 
 def samples_per_stage(requested: int, spans: int) -> int:

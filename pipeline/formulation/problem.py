@@ -6,6 +6,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 
 import pipeline.formulation.boundary  # noqa: F401  (importing the term modules registers their terms)
 import pipeline.formulation.contact  # noqa: F401
@@ -40,6 +41,10 @@ class Problem:
         self.layout = Layout(len(self.stages), self.options.spans_per_stage, self.body.n_coordinates)
         self.samples = Samples.build(len(self.stages), self.options.spans_per_stage,
                                      samples_per_stage(scenario.samples_per_stage, self.options.spans_per_stage))
+        #: per sample: the end-time columns and knot derivatives of its basis (``Layout.time_window``),
+        #: and every column its rows touch (``Layout.row_columns``)
+        self.sample_window = self.layout.time_window(self.samples.span)
+        self.sample_columns = self.layout.row_columns(self.samples.span)
         self.kin = Kinematics(self.body)
         #: body weight [N]
         self.weight = self.body.weight
@@ -108,22 +113,29 @@ class Problem:
         return total, grad
 
     def cost_hessian(self, x: np.ndarray) -> np.ndarray:
-        """Gauss-Newton (PSD) approximation of the weighted cost's Hessian, shape (n, n)."""
+        """Gauss-Newton (PSD) approximation of the weighted cost's Hessian: the values (nnz,) of its lower
+        triangle on ``layout.hessian`` (``layout.hessian.matrix`` makes the (n, n) sparse matrix)."""
         ev = self.evaluate(x)
-        H = np.zeros((self.layout.n, self.layout.n))
+        H = np.zeros(len(self.layout.hessian.rows))
         for weight, term in self.costs:
             H += weight * term.gauss_newton(ev)
         return H
 
+    def duration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bound of each stage's duration (S,) [s] (the scenario's, per support kind)."""
+        b = self.scenario.duration_bounds
+        return (np.array([b[st.support][0] for st in self.stages]),
+                np.array([b[st.support][1] for st in self.stages]))
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on x: joint limits on control points (B-spline convex hull), stage durations."""
+        """Bounds on x: joint limits on control points (B-spline convex hull); each end time between the
+        sums of the shortest and of the longest durations before it (the durations' own bounds are the
+        rows of ``StageDurations``)."""
         lay = self.layout
         lo = np.tile(self.body.lower, lay.n_ctrl)
         hi = np.tile(self.body.upper, lay.n_ctrl)
-        b = self.scenario.duration_bounds
-        dlo = np.array([b[st.support][0] for st in self.stages])
-        dhi = np.array([b[st.support][1] for st in self.stages])
-        return np.concatenate([lo, dlo]), np.concatenate([hi, dhi])
+        dlo, dhi = self.duration_bounds()
+        return np.concatenate([lo, np.cumsum(dlo)]), np.concatenate([hi, np.cumsum(dhi)])
 
     def constraint_values(self, x: np.ndarray):
         """Per constraint term: (term, TermValue, lower, upper); cached with the evaluation."""
@@ -137,7 +149,7 @@ class Problem:
 
     def _check_finite(self, name: str, tv: TermValue) -> None:
         """Raise NonFiniteError naming the term, stage and sample of the first NaN/Inf in a value or Jacobian."""
-        bad_rows = ~np.isfinite(tv.value) | ~np.all(np.isfinite(tv.jac), axis=1)
+        bad_rows = ~np.isfinite(tv.value) | _bad_jacobian_rows(tv.jac)
         if not np.any(bad_rows):
             return
         row = int(np.argmax(bad_rows))
@@ -182,6 +194,17 @@ class Problem:
     def units(self) -> dict[str, str]:
         """Unit of each cost and constraint family's rows."""
         return {**{t.name: t.unit for _, t in self.costs}, **{t.name: t.unit for t in self.constraints}}
+
+
+def _bad_jacobian_rows(jac) -> np.ndarray:
+    """(rows,) bool: a row of a dense or CSR Jacobian holds a NaN or Inf."""
+    if not sparse.issparse(jac):
+        return ~np.all(np.isfinite(jac), axis=1)
+    bad = np.zeros(jac.shape[0], bool)
+    entries = ~np.isfinite(jac.data)
+    if np.any(entries):
+        bad[np.repeat(np.arange(jac.shape[0]), np.diff(jac.indptr))[entries]] = True
+    return bad
 
 
 #: The bounds on x (joint limits, duration bounds) hold to this [rad, m or s].

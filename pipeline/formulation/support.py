@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 
 from pipeline.formulation.term import Term, TermValue, register
 
@@ -103,7 +104,8 @@ class ZMPSupport(Term):
                          -dx["qdd"] * fn + a * dfn["qdd"])
         keep, _ = self._mask()
         value = np.concatenate([behind * fn[:, 0], ahead * fn[:, 0]])
-        return TermValue(value[keep], np.vstack([above, below])[keep], self.rows())
+        return TermValue(value[keep], sparse.vstack([above, below], format="csr")[np.flatnonzero(keep)],
+                         self.rows())
 
 
 @register
@@ -162,4 +164,5 @@ class Friction(Term):
         plus = ev.chain(rows, mu * dn["q"] - dt["q"], mu * dn["qd"] - dt["qd"], mu * dn["qdd"] - dt["qdd"])
         minus = ev.chain(rows, mu * dn["q"] + dt["q"], mu * dn["qd"] + dt["qd"], mu * dn["qdd"] + dt["qdd"])
         fn, ft = z.normal[rows], z.tangential[rows]
-        return TermValue(np.concatenate([mu * fn - ft, mu * fn + ft]), np.vstack([plus, minus]), self.rows())
+        return TermValue(np.concatenate([mu * fn - ft, mu * fn + ft]), sparse.vstack([plus, minus], format="csr"),
+                         self.rows())

@@ -4,8 +4,9 @@ A term computes its value and its Jacobian with respect to the design vector
 from one shared ``Evaluation`` and declares everything the rest of the
 program needs to know about it: its name and unit, whether it is a cost or a
 constraint, the scale the solver divides its rows by, the violation it
-tolerates, which samples its rows belong to and whether a row couples all of
-them (``dense``), its bounds (constraints), its Gauss-Newton curvature and
+tolerates, which samples its rows belong to and which columns of the design
+vector each row may touch (``structure``: its samples' local columns, or
+all of them when ``dense``), its bounds (constraints), its Gauss-Newton curvature and
 the weight option that switches it on (costs).  ``register`` adds a class to
 ``REGISTRY``: the problem, the solver's scaling and feasibility test, the
 result files, the scenario schema and the derivative tests all read it.
@@ -26,7 +27,11 @@ if TYPE_CHECKING:
 
 @dataclass
 class TermValue:
-    """A term's value, Jacobian (w.r.t. x) and, for constraints, the sample of each row."""
+    """A term's value, Jacobian (w.r.t. x) and, for constraints, the sample of each row.
+
+    ``jac``: constraints, a ``scipy.sparse.csr_array`` (rows, n) whose entries lie inside ``Term.structure``;
+    costs, the gradient as a dense (1, n) array.
+    """
 
     value: np.ndarray
     jac: np.ndarray
@@ -52,7 +57,7 @@ class Term:
     tolerance : float
         Constraints: a violation up to this [unit] counts as feasible.
     dense : bool
-        A row depends on every control point (not only its sample's four).
+        A row depends on every column of x (not only its samples' local ones).
     sampled : bool
         A per-sample family: ``families`` may select it, and
         ``constraint_form: integral`` aggregates it (Eq. 10).
@@ -88,9 +93,18 @@ class Term:
         return np.zeros(0, int)
 
     def row_samples(self) -> list[tuple[int, ...]]:
-        """The samples each row depends on (its 4 control points each, and the durations): by default its
-        own sample (``rows``); a row that couples a few distant samples lists them; ``dense`` = all."""
+        """The samples each row depends on: by default its own sample (``rows``); a row that couples a few
+        distant samples lists them."""
         return [(int(s),) for s in self.rows()]
+
+    def structure(self) -> list[np.ndarray]:
+        """The columns of x each row may touch: the union of its samples' ``Layout.row_columns`` (4 control
+        points and their end times each), or every column when ``dense``."""
+        n = self.problem.layout.n
+        if self.dense:
+            return [np.arange(n) for _ in self.rows()]
+        columns = self.problem.sample_columns
+        return [np.unique(columns[list(samples)]) for samples in self.row_samples()]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``lower <= g(x) <= upper`` per row (constraints)."""
@@ -100,7 +114,8 @@ class Term:
         raise NotImplementedError
 
     def gauss_newton(self, ev: Evaluation) -> np.ndarray:
-        """A positive semi-definite approximation of the cost's Hessian, shape (n, n) (costs)."""
+        """A positive semi-definite approximation of the cost's Hessian (costs): the values (nnz,) of its
+        lower triangle on ``Layout.hessian`` (``Evaluation.gauss_newton`` builds them)."""
         raise NotImplementedError
 
 
@@ -126,15 +141,16 @@ def time_integral(ev: Evaluation, f: np.ndarray, grad_q: np.ndarray, grad_qd: np
     """``sum_j sum_p w_p f(t_jp) dt_j`` (Eq. 15-16's quadrature) and its gradient w.r.t. x.
 
     ``f`` (n,) per sample and its gradients w.r.t. q, qd, qdd (n, 13); the
-    durations enter through ``dt_j = d_j / n_s`` (and through the sample
-    times, via the gradients).
+    durations enter through ``dt_j = d_j / n_s = (T_j - T_{j-1}) / n_s`` (and
+    through the sample times, via the gradients).
     """
     pr = ev.problem
+    lay = pr.layout
     rows = np.arange(len(pr.samples))
     w = pr.samples.weight * ev.dt
     wc = w[:, None]
-    jac = ev.chain(rows, grad_q * wc, None if grad_qd is None else grad_qd * wc,
-                   None if grad_qdd is None else grad_qdd * wc).sum(axis=0)
-    jac[pr.layout.n_ctrl_vars:] += np.bincount(pr.samples.stage, pr.samples.weight * f,
-                                               minlength=pr.layout.n_stages) / pr.samples.per_stage
+    jac = ev.gradient(rows, grad_q * wc, None if grad_qd is None else grad_qd * wc,
+                      None if grad_qdd is None else grad_qdd * wc)
+    jac[lay.n_ctrl_vars:] += lay.duration_gradient(
+        np.bincount(pr.samples.stage, pr.samples.weight * f, minlength=lay.n_stages) / pr.samples.per_stage)
     return TermValue(np.array([w @ f]), jac[None, :])

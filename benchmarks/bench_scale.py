@@ -1,0 +1,82 @@
+"""How the solve scales with the number of stages: walks of 2 to 32 steps at one pace (issue 13).
+
+Each walk is the built-in ``walk`` with its stepping pattern lengthened: ``LDS,
+LSS, RDS, RSS, ...`` ending in ``LDS`` (``1 + 2 * steps`` stages), 0.65 s and
+0.5 m per step (the total time and the left toe's end target scale with the
+steps), everything else the built-in's (steady ends, the default weights).
+Each is optimized from its generic initial guess with ``pipeline.predict``.
+One row per length: stages, steps, iterations, solve s (median of
+``--repeats`` runs), s per iteration, status; then the exponents of a
+least-squares fit ``time ~ stages^k`` (log-log) of the time per iteration and
+of the solve time, from 9 stages up (the smallest walks are dominated by
+fixed costs).
+
+Run: ``python benchmarks/bench_scale.py`` (about 2 minutes with the local
+formulation), or ``--steps 2 4 8 --repeats 3``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from pipeline.predict import predict
+from pipeline.scenario import BoundaryCondition, load_scenario
+
+STEP_TIME_S, STEP_LENGTH_M = 0.65, 0.5
+
+
+def walk_of(steps: int):
+    """The built-in walk with ``steps`` steps (``1 + 2 * steps`` stages) at 0.65 s and 0.5 m per step."""
+    base = load_scenario("walk")
+    pattern = ["LDS"]
+    for i in range(steps):
+        pattern += ["LSS", "RDS"] if i % 2 == 0 else ["RSS", "LDS"]
+    boundary = tuple(BoundaryCondition(**{**bc.__dict__, "x": STEP_LENGTH_M * steps}) if bc.at == "end" else bc
+                     for bc in base.boundary)
+    return replace(base, name=f"walk-{steps}", pattern=tuple(pattern), total_time=STEP_TIME_S * steps,
+                   boundary=boundary)
+
+
+def fit_exponent(stages, values) -> float:
+    """``k`` of a least-squares fit ``log value = k log stages + c``."""
+    return float(np.polyfit(np.log(stages), np.log(values), 1)[0])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, nargs="*", default=[2, 4, 8, 16, 32])
+    parser.add_argument("--repeats", type=int, default=3, help="runs per length (the median is printed)")
+    parser.add_argument("--max-repeat-s", type=float, default=60.0,
+                        help="run a length only once when its first solve took longer than this [s]")
+    args = parser.parse_args()
+    print(f"{'stages':>6} {'steps':>5} {'iterations':>10} {'solve s':>8} {'s/iteration':>11}  status")
+    rows = []
+    for steps in args.steps:
+        scenario = walk_of(steps)
+        times, iterations, status = [], None, None
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            pred = predict(scenario)
+            times.append(time.perf_counter() - t0)
+            iterations, status = pred.result.iterations, pred.result.status.value
+            if times[0] > args.max_repeat_s:
+                break
+        solve = statistics.median(times)
+        stages = len(scenario.pattern)
+        rows.append((stages, solve, solve / max(iterations, 1)))
+        print(f"{stages:>6} {steps:>5} {iterations:>10} {solve:>8.2f} {solve / max(iterations, 1):>11.4f}  {status}"
+              f"{'' if len(times) > 1 else '  (1 run)'}", flush=True)
+    big = [r for r in rows if r[0] >= 9]
+    if len(big) >= 2:
+        st = [r[0] for r in big]
+        print(f"exponent of s/iteration vs stages ({st[0]}-{st[-1]}): {fit_exponent(st, [r[2] for r in big]):.2f}")
+        print(f"exponent of solve s vs stages ({st[0]}-{st[-1]}):     {fit_exponent(st, [r[1] for r in big]):.2f}")
+
+
+if __name__ == "__main__":
+    main()
