@@ -24,8 +24,8 @@ class BackendUnavailable(RuntimeError):
 
 
 #: Levenberg-Marquardt damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal
-#: entry, adapted during an IPOPT solve (``_Damping``): it starts at and never goes below the floor, grows
-#: tenfold (up to the cap) when the line search cuts a step below ``DAMPING_CUT`` and falls tenfold after
+#: entry, on the control points and stage durations (``HessianPattern.metric``), adapted during an IPOPT
+#: solve (``_Damping``): it starts at and never goes below the floor, grows tenfold (up to the cap) when the line search cuts a step below ``DAMPING_CUT`` and falls tenfold after
 #: ``DAMPING_GOOD`` full steps in a row.  The Hessian lacks the constraints' curvature: undamped, IPOPT took
 #: wandering steps; a fixed 1e-5 (the largest diagonal, of the acceleration terms, is ~1e5 times the median)
 #: damped most directions so much that push-500 crawled to an "acceptable" stop whose cost depended on the
@@ -91,6 +91,16 @@ ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_v
 ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
 
 
+#: IPOPT's own scaling of the problem: none.  The rows are already scaled per family (``Term.scale``) and the
+#: objective by its start value (``solve._Scaled``).  IPOPT's default, gradient-based, divides the rows whose
+#: gradient at the start exceeds 100 and measures that gradient in the variables it is given: when the end
+#: times replaced the durations (issue 13) its factors changed with them, and pickup-250 went to another local
+#: optimum, 9 % costlier (ankle torque 3.24 N m/kg).  Without it the five built-ins reach the optima they
+#: reached with the durations as variables (climb-0.5 a 1.8 % cheaper one; push-500 through the load
+#: continuation).
+NLP_SCALING = "none"
+
+
 def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False):
     """Solve the scaled NLP ``nlp`` (``solve._Scaled``) with IPOPT; the backend contract of ``solve.solve``."""
     try:
@@ -143,7 +153,7 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
 
         def hessian(self, x, lagrange, obj_factor):
             H = nlp.f_scale * problem.cost_hessian(x)
-            H[hess.diagonal] += damping.value * np.abs(H[hess.diagonal]).max()
+            H[hess.metric_at] += damping.value * np.abs(H[hess.diagonal]).max() * hess.metric
             return obj_factor * H
 
         def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
@@ -161,7 +171,7 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
                "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
-               "bound_relax_factor": 0.0, "sb": "yes"}
+               "bound_relax_factor": 0.0, "nlp_scaling_method": NLP_SCALING, "sb": "yes"}
     options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
     for key, value in options.items():
         solver.add_option(key, value)

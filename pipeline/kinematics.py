@@ -47,6 +47,13 @@ class KinematicsData:
     dacc_dq: np.ndarray | None = None
     dacc_dqd: np.ndarray | None = None
 
+    def subset(self, points: np.ndarray) -> KinematicsData:
+        """The same for the points ``points`` (indices into this data's K) only."""
+        def pick(a):
+            return None if a is None else a[:, points]
+        return KinematicsData(self.pos[:, points], self.vel[:, points], self.acc[:, points], pick(self.jac),
+                              pick(self.dvel_dq), pick(self.dacc_dq), pick(self.dacc_dqd))
+
 
 class Kinematics:
     """Frozen kinematic model of a Body: chains, constant vectors, point indices.

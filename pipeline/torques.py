@@ -64,10 +64,11 @@ def leading_share(x_zmp, x_trailing, x_leading, clip: bool = True) -> np.ndarray
 
 
 def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, leading,
-                  derivatives: bool = False) -> JointTorques:
+                  derivatives: bool = False, data=None) -> JointTorques:
     """Inverse dynamics at samples (q, qd, qdd), each (n, 13).
 
-    ``trailing``, ``leading`` (n,) name each sample's two contact points (body point names).  With
+    ``trailing``, ``leading`` (n,) name each sample's two contact points (body point names).  ``data``:
+    the kinematics of every point at these samples, with derivatives, when already computed.  With
     ``derivatives``, the share is the unclipped ratio (``leading_share``) and ``dtorque`` holds
     ``d Q / d (q, qd, qdd)``:
 
@@ -79,14 +80,14 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     body = kin.body
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
     n = len(q)
-    data = kin.evaluate(q, qd, qdd, derivatives=True)
+    data = data if data is not None else kin.evaluate(q, qd, qdd, derivatives=True)
     masses = kin.mass_index
     m = kin.masses
     force = np.zeros(data.pos.shape)                                              # f_k (n, K, 2)
     force[:, masses] = m[None, :, None] * (data.acc[:, masses] - zmp_model.gravity[None, None, :])
     for load in zmp_model.loads:
         force[:, kin.index[load.point]] -= np.asarray(load.force, float)
-    zmp = zmp_model.from_kinematics(_subset(data, zmp_model.points))
+    zmp = zmp_model.from_kinematics(data.subset(zmp_model.points))
     ground = np.column_stack([zmp.tangential, zmp.normal])                       # G (n, 2)
     ia = np.array([kin.index[p] for p in trailing])
     ib = np.array([kin.index[p] for p in leading])
@@ -94,7 +95,8 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     share = leading_share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
     np.add.at(force, (rows, ia), -(1.0 - share)[:, None] * ground)
     np.add.at(force, (rows, ib), -share[:, None] * ground)
-    Q = np.einsum("nkdq,nkd->nq", data.jac, force)
+    jac = data.jac.reshape(n, -1, data.jac.shape[-1])                            # (n, 2K, 13)
+    Q = np.matmul(force.reshape(n, 1, -1), jac)[:, 0]
     for load in zmp_model.loads:
         Q -= load.moment * kin.A[_owner_segment(body, load.point)][None, :]
     if not derivatives:
@@ -102,8 +104,9 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     dforce = _force_derivatives(kin, data, zmp, ground, share, rows, ia, ib)
     ux, uy = kin.chain_vectors(q)
     curv = -(np.einsum("nks,nk->ns", ux, force[..., 0]) + np.einsum("nks,nk->ns", uy, force[..., 1]))
-    dQ = {w: np.einsum("nkdq,nkdr->nqr", data.jac, dforce[w]) for w in ("q", "qd", "qdd")}
-    dQ["q"] += np.einsum("sq,ns,sr->nqr", kin.A, curv, kin.A)
+    jt = jac.transpose(0, 2, 1)
+    dQ = {w: np.matmul(jt, dforce[w].reshape(jac.shape)) for w in ("q", "qd", "qdd")}
+    dQ["q"] += np.matmul(kin.A.T[None] * curv[:, None, :], kin.A)
     return JointTorques(Q, share, dQ)
 
 
@@ -138,19 +141,11 @@ def _owner_segment(body, point: str) -> int:
     return [s.name for s in body.segments].index(owner)
 
 
-def _subset(data, points):
-    """The kinematics of ``points`` only (with their derivatives when computed)."""
-    from pipeline.kinematics import KinematicsData
-
-    def pick(a):
-        return None if a is None else a[:, points]
-    return KinematicsData(data.pos[:, points], data.vel[:, points], data.acc[:, points], pick(data.jac),
-                          pick(data.dvel_dq), pick(data.dacc_dq), pick(data.dacc_dqd))
-
-
 def plan_torques(problem, ev, derivatives: bool = False) -> JointTorques:
-    """Joint torques at the samples of a formulation evaluation (contact points from each sample's stage)."""
+    """Joint torques at the samples of a formulation evaluation (contact points from each sample's stage;
+    the evaluation's kinematics of every point when it has them)."""
     from pipeline.stepping import support_points
 
     trailing, leading = support_points(problem.stages, problem.samples.stage, problem.body.foot_points)
-    return joint_torques(problem.kin, problem.zmp_model, ev.q, ev.qd, ev.qdd, trailing, leading, derivatives)
+    return joint_torques(problem.kin, problem.zmp_model, ev.q, ev.qd, ev.qdd, trailing, leading, derivatives,
+                         data=ev.kinematics if derivatives else None)

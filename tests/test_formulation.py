@@ -205,6 +205,6 @@ def test_the_nonzero_count_would_see_dense_duration_columns():
         lay = problem.layout
         last = len(problem.samples) - 1
         window = problem.sample_columns[last]
-        cumulative = np.arange(lay.n_ctrl_vars, lay.n)              # d t_last / d durations: all of them
+        cumulative = np.arange(lay.n_ctrl_vars, lay.n_ctrl_vars + lay.n_stages)   # d t_last / d durations: all
         counts.append((len(window), len(np.union1d(window[window < lay.n_ctrl_vars], cumulative))))
     assert counts[0][0] == counts[1][0] and counts[1][1] > counts[0][1]

@@ -58,7 +58,7 @@ class ToyPelvisHeight(Term):
         return time_integral(ev, ev.q[:, k] ** 2, g)
 
     def gauss_newton(self, ev):
-        return np.zeros((self.problem.layout.n, self.problem.layout.n))
+        return np.zeros(len(self.problem.layout.hessian.rows))
 
 
 @pytest.fixture

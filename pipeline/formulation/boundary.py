@@ -66,21 +66,24 @@ class TotalTime(Term):
         t = self.problem.scenario.total_time
         return np.array([t]), np.array([t])
 
+    def _column(self) -> int:
+        return self.problem.layout.time_slice.stop - 1
+
     def structure(self):
-        return [np.array([self.problem.layout.n - 1])]
+        return [np.array([self._column()])]
 
     def evaluate(self, ev):
-        n = self.problem.layout.n
-        jac = sparse.csr_array((np.ones(1), np.array([n - 1]), np.array([0, 1])), shape=(1, n))
-        return TermValue(np.array([ev.x[-1]]), jac, self.rows())
+        n, c = self.problem.layout.n, self._column()
+        jac = sparse.csr_array((np.ones(1), np.array([c]), np.array([0, 1])), shape=(1, n))
+        return TermValue(np.array([ev.x[c]]), jac, self.rows())
 
 
 @register
 class StageDurations(Term):
     """Each stage's duration within the scenario's bounds: ``lo <= T_j - T_{j-1} <= hi`` [s] (T_0 = 0).
 
-    Linear rows of two entries: the end times are the variables (``pipeline.formulation.layout``).  A row
-    belongs to its stage's first sample.
+    Linear rows of two entries (one for the first stage): the end times are the variables
+    (``pipeline.formulation.layout``).  A row belongs to its stage's first sample.
     """
 
     name, unit = "stage_durations", "s"
@@ -88,19 +91,18 @@ class StageDurations(Term):
     scale, tolerance = 1e-2, 1e-6
 
     def rows(self):
-        s = self.problem.samples
-        return np.flatnonzero(s.p == 0)
+        return np.flatnonzero(self.problem.samples.p == 0)
 
     def structure(self):
-        lay = self.problem.layout
-        return [np.arange(lay.n_ctrl_vars + max(j - 1, 0), lay.n_ctrl_vars + j + 1) for j in range(lay.n_stages)]
+        t0 = self.problem.layout.time_slice.start
+        return [np.arange(t0 + max(j - 1, 0), t0 + j + 1) for j in range(self.problem.layout.n_stages)]
 
     def bounds(self):
         return self.problem.duration_bounds()
 
     def evaluate(self, ev):
         lay = self.problem.layout
-        S, c = lay.n_stages, lay.n_ctrl_vars
+        S, c = lay.n_stages, lay.time_slice.start
         j = np.arange(S)
         cols = np.concatenate([[c], np.column_stack([c + j[1:] - 1, c + j[1:]]).ravel()])
         vals = np.concatenate([[1.0], np.tile([-1.0, 1.0], S - 1)])

@@ -35,12 +35,11 @@ class StabilityCost(Term):
         gq = slope * dx["q"] - (x - hi_x)[:, None] * lo_j - (x - lo_x)[:, None] * hi_j
         return time_integral(ev, f, gq, slope * dx["qd"], slope * dx["qdd"])
 
-    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
         """PSD curvature approximation ``sum 2 w dt grad(x_ZMP) grad(x_ZMP)^T`` (d2f/dx_ZMP^2 = 2)."""
         pr = self.problem
         dx = ev.zmp.dx
-        return ev.gauss_newton(np.arange(len(pr.samples)), 2.0 * pr.samples.weight * ev.dt,
-                               dx["q"], dx["qd"], dx["qdd"])
+        return [(np.arange(len(pr.samples)), 2.0 * pr.samples.weight * ev.dt, dx["q"], dx["qd"], dx["qdd"])]
 
 
 @register
@@ -54,7 +53,7 @@ class SmoothnessCost(Term):
     def evaluate(self, ev: Evaluation) -> TermValue:
         return time_integral(ev, (ev.qdd ** 2).sum(axis=1), np.zeros_like(ev.q), None, 2.0 * ev.qdd)
 
-    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
         return coordinate_gauss_newton(ev, "qdd")
 
 
@@ -84,12 +83,12 @@ class ComAccelerationCost(Term):
         grads = [sum(2.0 * (r / self.problem.weight)[:, None] * d[k] for r, d in parts) for k in ("q", "qd", "qdd")]
         return time_integral(ev, sum(r ** 2 for r, _ in parts), *grads)
 
-    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
         """``sum 2 w dt grad(r) grad(r)^T`` over both residual components."""
         pr = self.problem
         rows = np.arange(len(pr.samples))
         c = 2.0 * pr.samples.weight * ev.dt / pr.weight ** 2
-        return sum(ev.gauss_newton(rows, c, d["q"], d["qd"], d["qdd"]) for _, d in self._residuals(ev))
+        return [(rows, c, d["q"], d["qd"], d["qdd"]) for _, d in self._residuals(ev)]
 
 
 @register
@@ -112,18 +111,18 @@ class PostureCost(Term):
         diff = ev.q - self.problem.reference
         return time_integral(ev, (diff ** 2).sum(axis=1), 2.0 * diff)
 
-    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
         return coordinate_gauss_newton(ev, "q")
 
 
-def coordinate_gauss_newton(ev: Evaluation, which: str) -> np.ndarray:
-    """``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = q(t_n)`` (``which = "q"``) or ``qdd(t_n)``
-    (``"qdd"``), 13 per sample; exact for quadratic terms at fixed stage times (``Evaluation.gauss_newton``)."""
+def coordinate_gauss_newton(ev: Evaluation, which: str) -> list[tuple]:
+    """The rows of ``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = q(t_n)`` (``which = "q"``) or
+    ``qdd(t_n)`` (``"qdd"``), 13 per sample; exact for quadratic terms at fixed stage times."""
     pr = ev.problem
     n, k = ev.q.shape
     rows = np.repeat(np.arange(n), k)
     eye = np.tile(np.eye(k), (n, 1))
     c = np.repeat(2.0 * pr.samples.weight * ev.dt, k)
     if which == "q":
-        return ev.gauss_newton(rows, c, eye)
-    return ev.gauss_newton(rows, c, np.zeros_like(eye), None, eye)
+        return [(rows, c, eye)]
+    return [(rows, c, np.zeros_like(eye), None, eye)]

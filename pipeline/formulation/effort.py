@@ -59,14 +59,14 @@ class EffortCost(_NeedsStrength):
         grads = [2.0 * np.einsum("nj,njk->nk", r, dr[w]) for w in ("q", "qd", "qdd")]
         return time_integral(ev, (r ** 2).sum(axis=1), *grads)
 
-    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
         """``sum 2 w dt grad(r_j) grad(r_j)^T`` over the joints and samples."""
         pr = self.problem
         _, dr = normalized_torques(ev)
         n, joints = dr["q"].shape[:2]
         rows = np.repeat(np.arange(n), joints)
         c = np.repeat(2.0 * pr.samples.weight * ev.dt, joints)
-        return ev.gauss_newton(rows, c, *(dr[w].reshape(n * joints, -1) for w in ("q", "qd", "qdd")))
+        return [(rows, c, *(dr[w].reshape(n * joints, -1) for w in ("q", "qd", "qdd")))]
 
 
 @register

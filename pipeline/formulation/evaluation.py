@@ -45,9 +45,11 @@ class Evaluation:
         self.basis = basis_samples(self.knots, window, s.span, s.frac)
         self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
         self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
-        self.zmp = problem.zmp_model.evaluate(self.q, self.qd, self.qdd, derivatives=True)
-        self.points = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True,
-                                           points=problem.point_rows)
+        #: kinematics of every body point with derivatives, once; the ZMP, the named points and the
+        #: torques all read it
+        self.kinematics = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True)
+        self.zmp = problem.zmp_model.from_kinematics(self.kinematics.subset(problem.zmp_model.points))
+        self.points = self.kinematics.subset(problem.point_rows)
         self.problem = problem
         self.cost_cache = None
         self.constraint_cache = None

@@ -44,5 +44,5 @@ class Integral(Term):
         stage = self.problem.samples.stage[tv.rows]
         sq = self.problem.samples.weight[tv.rows] * (over ** 2 + under ** 2) / self.problem.samples.per_stage
         lay = self.problem.layout
-        jac[lay.n_ctrl_vars:] += lay.duration_gradient(np.bincount(stage, sq, minlength=lay.n_stages))
+        jac[lay.time_slice] += lay.duration_gradient(np.bincount(stage, sq, minlength=lay.n_stages))
         return TermValue(np.array([h]), sparse.csr_array(jac[None, :]), self.rows())

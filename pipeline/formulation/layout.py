@@ -14,7 +14,7 @@ Hessian dense rows.  With end times, a sample's basis functions depend on its
 span's ``WINDOW`` knots only, and those on a few neighbouring end times
 (``time_window``): every row of every term touches 52 control-point columns
 and at most ``W`` time columns, whatever the number of stages.  The duration
-bounds become the linear rows of ``StageDurations``; the total time one
+bounds become the linear rows of ``StageDurations``; the total time is one
 column (``TotalTime``).
 """
 
@@ -42,6 +42,8 @@ class Layout:
         self.n_ctrl = self.n_spans + 3
         self.n_coord = n_coordinates
         self.n_ctrl_vars = self.n_ctrl * n_coordinates
+        #: the end times' columns of x
+        self.time_slice = slice(self.n_ctrl_vars, self.n_ctrl_vars + n_stages)
         self.n = self.n_ctrl_vars + n_stages
         # breaks = D @ T: break (j, r) = (1 - r/m) T_{j-1} + (r/m) T_j, T_{-1} := 0 (built once, (spans+1) x S)
         D = np.zeros((self.n_spans + 1, n_stages))
@@ -69,15 +71,16 @@ class Layout:
 
     # --- the design vector ---------------------------------------------------------
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Control points (n_ctrl, 13) and stage durations (S,) [s] of a design vector."""
-        return x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord), np.diff(x[self.n_ctrl_vars:], prepend=0.0)
+        """Control points (n_ctrl, 13) and the stage durations the curves have, ``T_j - T_{j-1}`` (S,) [s]."""
+        return (x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord),
+                np.diff(x[self.time_slice], prepend=0.0))
 
     def times(self, x: np.ndarray) -> np.ndarray:
         """Stage end times ``T_1 .. T_S`` (S,) [s] of a design vector."""
-        return x[self.n_ctrl_vars:]
+        return x[self.time_slice]
 
     def join(self, ctrl: np.ndarray, durations: np.ndarray) -> np.ndarray:
-        """The design vector of control points (n_ctrl, 13) and stage durations (S,) [s]."""
+        """The design vector of control points (n_ctrl, 13) and stage durations (S,) [s] (end times their sums)."""
         return np.concatenate([np.asarray(ctrl, float).ravel(), np.cumsum(np.asarray(durations, float))])
 
     def knots(self, durations: np.ndarray) -> np.ndarray:
@@ -114,11 +117,17 @@ class Layout:
         lower = np.broadcast_to(a >= b, (len(cols), cols.shape[1], cols.shape[1]))
         keys = (a * n + b)[lower]
         diag = np.arange(n) * (n + 1)
-        uniq = np.unique(np.concatenate([keys, diag]))
+        times = np.arange(self.n_ctrl_vars + 1, n)
+        beside = times * n + times - 1                                   # (T_j, T_{j-1})
+        uniq = np.unique(np.concatenate([keys, diag, beside]))
         position = np.full(lower.shape, -1)
         position[lower] = np.searchsorted(uniq, keys)
         rows, columns = np.divmod(uniq, n)
-        return HessianPattern(rows, columns, position, lower, np.searchsorted(uniq, diag), n)
+        # D^T D of d = D T (d_j = T_j - T_{j-1}): 2 on the time diagonal (1 on the last), -1 beside it
+        metric_at = np.concatenate([np.searchsorted(uniq, diag), np.searchsorted(uniq, beside)])
+        metric = np.concatenate([np.ones(self.n_ctrl_vars), np.full(self.n_stages, 2.0), np.full(len(beside), -1.0)])
+        metric[self.n_ctrl_vars + self.n_stages - 1] = 1.0
+        return HessianPattern(rows, columns, position, lower, np.searchsorted(uniq, diag), n, metric_at, metric)
 
 
 @dataclass(frozen=True)
@@ -128,6 +137,9 @@ class HessianPattern:
     ``rows``, ``cols`` (nnz,): the entries (row >= col); ``position`` (G, c, c): index into them of entry
     (a, b) of span group ``G``'s block over ``Layout.row_columns`` (-1 above the diagonal, ``lower``
     False), so a block's lower half scatters with one ``bincount``; ``diagonal`` (n,): the diagonal's.
+    ``metric_at``, ``metric``: the lower triangle of the identity on the control points and of ``D^T D`` on
+    the end times (``d = D T``, the durations): the solver's damping is the identity in the control points
+    and the durations, as when the durations were the variables.
     """
 
     rows: np.ndarray
@@ -136,6 +148,8 @@ class HessianPattern:
     lower: np.ndarray
     diagonal: np.ndarray
     n: int
+    metric_at: np.ndarray
+    metric: np.ndarray
 
     def matrix(self, values: np.ndarray):
         """The symmetric (n, n) matrix (``scipy.sparse.csr_array``) of lower-triangle ``values`` (nnz,)."""

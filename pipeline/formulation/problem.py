@@ -17,7 +17,7 @@ from pipeline.formulation.evaluation import Evaluation
 from pipeline.formulation.integral import Integral
 from pipeline.formulation.layout import Layout, Samples, samples_per_stage
 from pipeline.formulation.options import CONSTRAINT_FORMS, Options
-from pipeline.formulation.term import NonFiniteError, Term, TermValue, terms
+from pipeline.formulation.term import NonFiniteError, Term, TermValue, stack_rows, terms
 from pipeline.kinematics import Kinematics
 from pipeline.stepping import stages
 from pipeline.zmp import ZMPModel
@@ -117,8 +117,16 @@ class Problem:
         triangle on ``layout.hessian`` (``layout.hessian.matrix`` makes the (n, n) sparse matrix)."""
         ev = self.evaluate(x)
         H = np.zeros(len(self.layout.hessian.rows))
+        parts, weights = [], []
         for weight, term in self.costs:
-            H += weight * term.gauss_newton(ev)
+            rows = term.gauss_newton_rows(ev)
+            if rows is None:
+                H += weight * term.gauss_newton(ev)
+            else:
+                parts += rows
+                weights += [weight] * len(rows)
+        if parts:
+            H += ev.gauss_newton(*stack_rows(parts, weights))
         return H
 
     def duration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -128,14 +136,14 @@ class Problem:
                 np.array([b[st.support][1] for st in self.stages]))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on x: joint limits on control points (B-spline convex hull); each end time between the
-        sums of the shortest and of the longest durations before it (the durations' own bounds are the
-        rows of ``StageDurations``)."""
+        """Bounds on x: joint limits on control points (B-spline convex hull).  The end times have none of
+        their own: the duration bounds are the rows of ``StageDurations`` (cumulative bounds on the end
+        times would be redundant, and an interior-point solver's barrier on them would bend its path)."""
         lay = self.layout
         lo = np.tile(self.body.lower, lay.n_ctrl)
         hi = np.tile(self.body.upper, lay.n_ctrl)
-        dlo, dhi = self.duration_bounds()
-        return np.concatenate([lo, np.cumsum(dlo)]), np.concatenate([hi, np.cumsum(dhi)])
+        free = np.full(lay.n_stages, np.inf)
+        return np.concatenate([lo, -free]), np.concatenate([hi, free])
 
     def constraint_values(self, x: np.ndarray):
         """Per constraint term: (term, TermValue, lower, upper); cached with the evaluation."""

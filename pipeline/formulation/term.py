@@ -113,10 +113,19 @@ class Term:
     def evaluate(self, ev: Evaluation) -> TermValue:
         raise NotImplementedError
 
+    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple] | None:
+        """Costs that are sums of squares ``sum_r c_r g_r(x)^2 / 2``: their residuals' rows as
+        ``(rows, c, gq, gqd, gqdd)`` (``Evaluation.gauss_newton``'s arguments), so that the problem builds
+        the Gauss-Newton Hessian of all such terms in one pass; None when the term gives ``gauss_newton``."""
+        return None
+
     def gauss_newton(self, ev: Evaluation) -> np.ndarray:
         """A positive semi-definite approximation of the cost's Hessian (costs): the values (nnz,) of its
-        lower triangle on ``Layout.hessian`` (``Evaluation.gauss_newton`` builds them)."""
-        raise NotImplementedError
+        lower triangle on ``Layout.hessian`` (by default from ``gauss_newton_rows``)."""
+        parts = self.gauss_newton_rows(ev)
+        if parts is None:
+            raise NotImplementedError
+        return ev.gauss_newton(*stack_rows(parts))
 
 
 #: Every term class by name (``terms`` gives them in their ``order``).
@@ -136,6 +145,19 @@ def terms(kind: str) -> list[type[Term]]:
     return sorted((cls for cls in REGISTRY.values() if cls.kind == kind), key=lambda cls: cls.order)
 
 
+def stack_rows(parts: list[tuple], weights: list[float] | None = None) -> tuple:
+    """One ``(rows, c, gq, gqd, gqdd)`` of several (``Term.gauss_newton_rows``), each scaled by its weight;
+    a missing gradient is zero."""
+    weights = weights or [1.0] * len(parts)
+    rows = np.concatenate([p[0] for p in parts])
+    c = np.concatenate([w * p[1] for w, p in zip(weights, parts, strict=True)])
+    grads = []
+    for k in (2, 3, 4):
+        grads.append(np.concatenate([p[k] if len(p) > k and p[k] is not None else np.zeros_like(p[2])
+                                     for p in parts]))
+    return rows, c, *grads
+
+
 def time_integral(ev: Evaluation, f: np.ndarray, grad_q: np.ndarray, grad_qd: np.ndarray | None = None,
                   grad_qdd: np.ndarray | None = None) -> TermValue:
     """``sum_j sum_p w_p f(t_jp) dt_j`` (Eq. 15-16's quadrature) and its gradient w.r.t. x.
@@ -151,6 +173,6 @@ def time_integral(ev: Evaluation, f: np.ndarray, grad_q: np.ndarray, grad_qd: np
     wc = w[:, None]
     jac = ev.gradient(rows, grad_q * wc, None if grad_qd is None else grad_qd * wc,
                       None if grad_qdd is None else grad_qdd * wc)
-    jac[lay.n_ctrl_vars:] += lay.duration_gradient(
+    jac[lay.time_slice] += lay.duration_gradient(
         np.bincount(pr.samples.stage, pr.samples.weight * f, minlength=lay.n_stages) / pr.samples.per_stage)
     return TermValue(np.array([w @ f]), jac[None, :])
