@@ -23,13 +23,13 @@ class BackendUnavailable(RuntimeError):
     """The chosen optimizer is not installed."""
 
 
-#: Levenberg-Marquardt damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal
-#: entry, on the control points and stage durations (``HessianPattern.metric``), adapted during an IPOPT
-#: solve (``_Damping``): it starts at and never goes below the floor, grows tenfold (up to the cap) when the
-#: line search cuts a step below ``DAMPING_CUT`` and falls tenfold after ``DAMPING_GOOD`` full steps in a row.  The Hessian lacks the constraints' curvature: undamped, IPOPT took
-#: wandering steps; a fixed 1e-5 (the largest diagonal, of the acceleration terms, is ~1e5 times the median)
-#: damped most directions so much that push-500 crawled to an "acceptable" stop whose cost depended on the
-#: rounding (0.86-0.93 over 6 starts); a fixed 1e-7 did not converge on push-500, a fixed 1e-6 not on
+#: Levenberg-Marquardt damping added to the Gauss-Newton cost Hessian, relative to its largest diagonal entry, on the
+#: control points and stage durations (``HessianPattern.metric``), adapted during an IPOPT solve (``_Damping``): it
+#: starts at and never goes below the floor, grows tenfold (up to the cap) when the line search cuts a step below
+#: ``DAMPING_CUT`` and falls tenfold after ``DAMPING_GOOD`` full steps in a row.  The Hessian lacks the constraints'
+#: curvature: undamped, IPOPT took wandering steps; a fixed 1e-5 (the largest diagonal, of the acceleration terms, is
+#: ~1e5 times the median) damped most directions so much that push-500 crawled to an "acceptable" stop whose cost
+#: depended on the rounding (0.86-0.93 over 6 starts); a fixed 1e-7 did not converge on push-500, a fixed 1e-6 not on
 #: push-550 or a 75 kg push-500.  Adapted, all of them and the five built-ins converge directly.
 HESSIAN_DAMPING = (1e-6, 1e-4)
 DAMPING_CUT = 0.1
