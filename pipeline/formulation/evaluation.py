@@ -44,6 +44,11 @@ class Evaluation:
         self.time_cols, window = problem.sample_window
         self.basis = basis_samples(self.knots, window, s.span, s.frac)
         self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
+        b = self.basis
+        n = len(s)
+        # for ``local``: the basis of (q, qd, qdd) (n, 3, 4), and their end-time derivatives (n, 3 * 13, W)
+        self._basis3 = np.stack([b.N, b.N1, b.N2], axis=1)
+        self._dcurve3 = np.stack([self.dq, self.dqd, self.dqdd], axis=1).reshape(n, 3 * self.q.shape[1], -1)
         self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
         #: kinematics of every body point with derivatives, once; the ZMP, the named points and the
         #: torques all read it
@@ -87,15 +92,10 @@ class Evaluation:
         cols, vals : ndarray, shape (R, 52 + W)
             The columns each row touches (``Layout.row_columns`` of its sample's span) and the values there.
         """
-        b = self.basis
-        v = gq[:, None, :] * b.N[rows][:, :, None]
-        t = np.einsum("rk,rkw->rw", gq, self.dq[rows])
-        if gqd is not None:
-            v += gqd[:, None, :] * b.N1[rows][:, :, None]
-            t += np.einsum("rk,rkw->rw", gqd, self.dqd[rows])
-        if gqdd is not None:
-            v += gqdd[:, None, :] * b.N2[rows][:, :, None]
-            t += np.einsum("rk,rkw->rw", gqdd, self.dqdd[rows])
+        zero = np.zeros_like(gq)
+        g = np.stack([gq, zero if gqd is None else gqd, zero if gqdd is None else gqdd], axis=1)   # (R, 3, 13)
+        v = np.matmul(self._basis3[rows].transpose(0, 2, 1), g)                                     # (R, 4, 13)
+        t = np.matmul(g.reshape(len(rows), 1, -1), self._dcurve3[rows])[:, 0]                      # (R, W)
         return self.problem.sample_columns[rows], np.concatenate([v.reshape(len(rows), -1), t], axis=1)
 
     def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
