@@ -23,6 +23,7 @@ It assumes limbs that are straight in the neutral pose (true of ``human13``).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,7 +86,7 @@ def two_link(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: f
     ``-1`` behind it (an elbow).  Out of reach, the chain points at the target.
     """
     d_vec = target - base
-    d = float(np.clip(np.linalg.norm(d_vec), abs(l1 - l2) + 1e-9, (l1 + l2) * (1 - 1e-9)))
+    d = min(max(float(np.linalg.norm(d_vec)), abs(l1 - l2) + 1e-9), (l1 + l2) * (1 - 1e-9))
     psi = np.arctan2(d_vec[0], -d_vec[1])
     gamma = np.arccos(np.clip((l1 ** 2 + d ** 2 - l2 ** 2) / (2 * l1 * d), -1.0, 1.0))
     a1 = psi + bend * gamma
@@ -125,6 +126,7 @@ class Template:
         self.stages = stages(scenario.pattern)
         self.durations = np.asarray(durations, float)
         self.times = np.concatenate([[0.0], np.cumsum(self.durations)])
+        self._time_list = self.times.tolist()          # for scalar lookups (``_stage``)
         self.steps = footsteps(scenario.pattern)
         self.foot_len = float(self.geo.toe[0] - self.geo.heel[0])
         self.world_down = -scenario.slope           # angle of the plumb line in the ground frame
@@ -135,12 +137,13 @@ class Template:
         self._path = None
         self._foot_cache: dict = {}
         self._line_cache: dict = {}
+        self._offset_cache: dict = {}
         self._place_feet()
         self._balance()
 
     # --- feet ---------------------------------------------------------------------------
     def _stage(self, t: float) -> int:
-        return min(max(int(np.searchsorted(self.times, t, side="right")) - 1, 0), len(self.stages) - 1)
+        return min(max(bisect.bisect_right(self._time_list, t) - 1, 0), len(self.stages) - 1)
 
     def _heel(self, order: int) -> float:
         return self.origin + self.step * order
@@ -268,7 +271,10 @@ class Template:
     def _lean_offset(self) -> float:
         """How far the lean puts the hip ahead of the walking line [m] (capped, see HIP_AHEAD_MAX)."""
         cap = max(0.0, HIP_AHEAD_MAX * self.leg - 0.5 * abs(self.step))
-        return float(np.clip(self.leg * np.sin(self.legs_incline()), -cap, cap))
+        key = (self.lean, self.step)
+        if key not in self._offset_cache:
+            self._offset_cache[key] = min(max(float(self.leg * np.sin(self.legs_incline())), -cap), cap)
+        return self._offset_cache[key]
 
     def _pelvis_x(self, t: float) -> float:
         if self._path is None:

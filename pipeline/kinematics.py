@@ -137,10 +137,13 @@ class Kinematics:
         u = np.stack((ux, uy), axis=2)
         v = np.stack((vx, vy), axis=2)
         w, a, w2 = w[:, :, None, :], a[:, :, None, :], w2[:, :, None, :]
-        jac = v @ A
-        dvel_dq = (-w * u) @ A
-        dacc_dq = (-a * u - w2 * v) @ A
-        dacc_dqd = (-2.0 * w * u) @ A
+
+        def to_q(m):                     # (n, K, 2, S) @ A as one (n K 2, S) x (S, 13) product
+            return (m.reshape(-1, m.shape[-1]) @ A).reshape(m.shape[:-1] + (A.shape[1],))
+        jac = to_q(v)
+        dvel_dq = to_q(-w * u)
+        dacc_dq = to_q(-a * u - w2 * v)
+        dacc_dqd = to_q(-2.0 * w * u)
         jac[:, :, 0, self.ix] += 1.0
         jac[:, :, 1, self.iy] += 1.0
         return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd)
