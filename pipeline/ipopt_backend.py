@@ -49,6 +49,24 @@ def _structure(problem: Problem) -> tuple[np.ndarray, np.ndarray, list]:
     return np.concatenate(rows), np.concatenate(cols), blocks
 
 
+def _term_pattern(rows: np.ndarray, cols: np.ndarray, offset: int, count: int) -> tuple:
+    """One term's part of ``_structure`` as CSR ``(indptr, indices)`` (its rows from 0)."""
+    mine = (rows >= offset) & (rows < offset + count)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mine] - offset, minlength=count))])
+    return indptr, cols[mine]
+
+
+def _values_on(jac: sparse.csr_array, pattern: tuple) -> np.ndarray:
+    """A term's Jacobian values at its declared pattern, in its order.  A Jacobian built on exactly that
+    pattern (every ``Evaluation.chain``) gives its data as it is; one whose pattern differs (a sum of two
+    CSR arrays drops entries that came out 0.0) is read entry by entry (zeros where it has none)."""
+    indptr, indices = pattern
+    if np.array_equal(jac.indptr, indptr) and np.array_equal(jac.indices, indices):
+        return jac.data
+    r = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+    return np.asarray(jac[r, indices]).ravel()
+
+
 def _evaluation_error(fn):
     """An IPOPT callback in which a degenerate trial point is an evaluation error (IPOPT cuts the step)."""
     import cyipopt
@@ -111,6 +129,7 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
 
     problem = nlp.problem
     rows, cols, blocks = _structure(problem)
+    patterns = [_term_pattern(rows, cols, offset, count) for _, offset, count in blocks]
     cl, cu, scale = [], [], []
     for term, _, _ in blocks:
         tlo, thi = term.bounds()
@@ -142,8 +161,9 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
         @_evaluation_error
         @tracker.guard
         def jacobian(self, x):
-            jac = sparse.vstack([tv.jac for _, tv, _, _ in problem.constraint_values(x)], format="csr")
-            return np.asarray(jac[rows, cols]).ravel() / scale[rows]
+            values = [_values_on(tv.jac, pattern) for (_, tv, _, _), pattern in
+                      zip(problem.constraint_values(x), patterns, strict=True)]
+            return np.concatenate(values) / scale[rows]
 
         def jacobianstructure(self):
             return rows, cols

@@ -208,3 +208,22 @@ def test_the_nonzero_count_would_see_dense_duration_columns():
         cumulative = np.arange(lay.n_ctrl_vars, lay.n_ctrl_vars + lay.n_stages)   # d t_last / d durations: all
         counts.append((len(window), len(np.union1d(window[window < lay.n_ctrl_vars], cumulative))))
     assert counts[0][0] == counts[1][0] and counts[1][1] > counts[0][1]
+
+
+def test_ipopt_reads_jacobian_values_at_the_declared_pattern_whatever_the_arrays_own():
+    """``ipopt_backend._values_on``: a Jacobian on exactly the declared pattern gives its data; one whose
+    pattern lost entries (a CSR sum drops exact zeros) is read entry by entry, zeros where it has none."""
+    from scipy import sparse
+
+    from pipeline.ipopt_backend import _structure, _term_pattern, _values_on
+
+    problem, x0 = small_problem()
+    rows, cols, blocks = _structure(problem)
+    for (term, tv, _, _), (_, offset, count) in zip(problem.constraint_values(x0), blocks, strict=True):
+        pattern = _term_pattern(rows, cols, offset, count)
+        dense = tv.jac.toarray()
+        expected = dense[np.repeat(np.arange(count), np.diff(pattern[0])), pattern[1]]
+        np.testing.assert_array_equal(_values_on(tv.jac, pattern), expected, err_msg=term.name)
+        pruned = sparse.csr_array(np.where(np.arange(dense.size).reshape(dense.shape) % 3 == 0, 0.0, dense))
+        np.testing.assert_array_equal(_values_on(pruned, pattern), np.where(
+            (np.repeat(np.arange(count), np.diff(pattern[0])) * dense.shape[1] + pattern[1]) % 3 == 0, 0.0, expected))
