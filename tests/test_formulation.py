@@ -150,6 +150,15 @@ def test_span_blocked_gauss_newton_equals_the_dense_product():
         g = ev.chain(rows, *args).toarray()
         dense = (g * w[:, None]).T @ g
         assert np.abs(matrix(ev.gauss_newton(rows, w, *args)).toarray() - dense).max() <= 1e-12 * np.abs(dense).max()
+    n, k = ev.q.shape
+    eye = np.tile(np.eye(k), (n, 1))
+    c = rng.uniform(0.1, 1.0, n)
+    for order in (0, 1, 2):          # the coordinate residuals' direct blocks against the generic rows
+        args = [np.zeros_like(eye), None, None]
+        args[order] = eye
+        generic = ev.gauss_newton(np.repeat(np.arange(n), k), np.repeat(c, k), *args)
+        direct = ev.coordinate_gauss_newton(order, c)
+        assert np.abs(direct - generic).max() <= 1e-12 * np.abs(generic).max(), order
     from pipeline.formulation.effort import normalized_torques
     _, dr = normalized_torques(ev)
     n, joints = dr["q"].shape[:2]

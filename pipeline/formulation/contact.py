@@ -28,6 +28,14 @@ class _PointRows(Term):
         return getattr(stage, self.stage_points)
 
     def _layout(self):
+        """(rows (R,), point names (R,)): fixed by the problem, built once."""
+        if getattr(self, "_layout_cache", None) is None:
+            rows, names = self._build_layout()
+            groups = [(name, np.flatnonzero([nm == name for nm in names])) for name in sorted(set(names))]
+            self._layout_cache = rows, names, groups
+        return self._layout_cache[:2]
+
+    def _build_layout(self):
         pr = self.problem
         rows, names = [], []
         repeat = pr.samples.repeat
@@ -49,8 +57,7 @@ class _PointRows(Term):
         gq = np.zeros((len(rows), ev.q.shape[1]))
         gqd = np.zeros_like(gq)
         feet = self.problem.body.foot_points
-        for name in set(names):
-            sel = np.array([nm == name for nm in names])
+        for name, sel in self._layout_cache[2]:
             pos, vel, jac, dvel = ev.point(feet[name])
             r = rows[sel]
             if component == "y":

@@ -53,8 +53,8 @@ class SmoothnessCost(Term):
     def evaluate(self, ev: Evaluation) -> TermValue:
         return time_integral(ev, (ev.qdd ** 2).sum(axis=1), np.zeros_like(ev.q), None, 2.0 * ev.qdd)
 
-    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
-        return coordinate_gauss_newton(ev, "qdd")
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return ev.coordinate_gauss_newton(2, 2.0 * self.problem.samples.weight * ev.dt)
 
 
 @register
@@ -111,18 +111,5 @@ class PostureCost(Term):
         diff = ev.q - self.problem.reference
         return time_integral(ev, (diff ** 2).sum(axis=1), 2.0 * diff)
 
-    def gauss_newton_rows(self, ev: Evaluation) -> list[tuple]:
-        return coordinate_gauss_newton(ev, "q")
-
-
-def coordinate_gauss_newton(ev: Evaluation, which: str) -> list[tuple]:
-    """The rows of ``sum_n 2 w_n dt_n J_n^T J_n`` for residuals ``r_n = q(t_n)`` (``which = "q"``) or
-    ``qdd(t_n)`` (``"qdd"``), 13 per sample; exact for quadratic terms at fixed stage times."""
-    pr = ev.problem
-    n, k = ev.q.shape
-    rows = np.repeat(np.arange(n), k)
-    eye = np.tile(np.eye(k), (n, 1))
-    c = np.repeat(2.0 * pr.samples.weight * ev.dt, k)
-    if which == "q":
-        return [(rows, c, eye)]
-    return [(rows, c, np.zeros_like(eye), None, eye)]
+    def gauss_newton(self, ev: Evaluation) -> np.ndarray:
+        return ev.coordinate_gauss_newton(0, 2.0 * self.problem.samples.weight * ev.dt)

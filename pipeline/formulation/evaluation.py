@@ -112,6 +112,30 @@ class Evaluation:
         cols, vals = self.local(rows, gq, gqd, gqdd)
         return np.bincount(cols.ravel(), vals.ravel(), minlength=self.problem.layout.n)
 
+    def coordinate_gauss_newton(self, order: int, weight: np.ndarray) -> np.ndarray:
+        """``gauss_newton`` for the 13 residuals per sample ``r_nk = q_k(t_n)`` (``order`` 0), ``qd_k`` (1) or
+        ``qdd_k`` (2), with weight ``weight_n`` (n,): the same values, built from the basis directly.
+
+        Such a row touches 4 control-point columns and the end times only, so a sample's block has
+        ``w b_i b_j`` on control points of the same coordinate, ``w b_i d_kw`` between a control point and
+        an end time (``d`` the curve's end-time derivative) and ``w sum_k d_kw d_kv`` between end times.
+        """
+        pattern = self.problem.layout.hessian
+        n, k = self.q.shape
+        b = self._basis3[:, order, :]                                            # (n, 4)
+        d = (self.dq, self.dqd, self.dqdd)[order]                                # (n, k, W)
+        width = d.shape[2]
+        i, j, c = np.meshgrid(np.arange(4), np.arange(4), np.arange(k), indexing="ij")
+        keep = i >= j
+        cc = (b[:, i[keep]] * b[:, j[keep]])                                       # (n, 10 k)
+        tc = (b[:, None, :, None] * d.transpose(0, 2, 1)[:, :, None, :]).reshape(n, -1)   # (n, W 4 k)
+        w1, w2 = np.tril_indices(width)
+        tt = np.einsum("nkw,nkv->nwv", d, d)[:, w1, w2]                          # (n, W (W + 1) / 2)
+        values = np.concatenate([cc, tc, tt], axis=1) * weight[:, None]
+        a, bb = _coordinate_pairs(k, width)
+        where = pattern.position[self.problem.samples.span - 3][:, a, bb]       # (n, pairs)
+        return np.bincount(where.ravel(), values.ravel(), minlength=len(pattern.rows))
+
     def gauss_newton(self, rows: np.ndarray, weight: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
                      gqdd: np.ndarray | None = None) -> np.ndarray:
         """``sum_r weight_r J_r^T J_r`` for the rows ``J_r = chain(rows, gq, gqd, gqdd)[r]``, as the values
@@ -132,6 +156,20 @@ class Evaluation:
         blocks = np.matmul((pad * _padded(weight[order], slot, start, count)[:, :, None]).transpose(0, 2, 1), pad)
         lower = pattern.lower[used]
         return np.bincount(pattern.position[used][lower], blocks[lower], minlength=len(pattern.rows))
+
+
+def _coordinate_pairs(k: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """The local (row, column) pairs, row >= column, of a coordinate residual's Gauss-Newton block over
+    ``Layout.row_columns`` (4 control points x ``k`` coordinates, then ``width`` end times): control point
+    pairs of the same coordinate, end time x control point, end time pairs."""
+    i, j, c = np.meshgrid(np.arange(4), np.arange(4), np.arange(k), indexing="ij")
+    keep = i >= j
+    cc = (i[keep] * k + c[keep], j[keep] * k + c[keep])
+    w, a = np.meshgrid(np.arange(width), np.arange(4 * k), indexing="ij")
+    tc = (4 * k + w.ravel(), a.ravel())
+    w1, w2 = np.tril_indices(width)
+    tt = (4 * k + w1, 4 * k + w2)
+    return tuple(np.concatenate(p) for p in zip(cc, tc, tt, strict=True))
 
 
 def _padded(values: np.ndarray, slot: np.ndarray, start: np.ndarray, count: np.ndarray) -> np.ndarray:
