@@ -46,6 +46,8 @@ class KinematicsData:
     dvel_dq: np.ndarray | None = None
     dacc_dq: np.ndarray | None = None
     dacc_dqd: np.ndarray | None = None
+    #: the chain vectors ``Kinematics.chain_vectors`` (n, K, S) each, when computed with derivatives
+    chain: tuple | None = None
 
     def subset(self, points: np.ndarray) -> KinematicsData:
         """The same for the points ``points`` (indices into this data's K) only."""
@@ -146,7 +148,7 @@ class Kinematics:
         dacc_dqd = to_q(-2.0 * w * u)
         jac[:, :, 0, self.ix] += 1.0
         jac[:, :, 1, self.iy] += 1.0
-        return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd)
+        return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd, (ux, uy))
 
     def chain_vectors(self, q: np.ndarray, points: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``u_s = R(phi_s) c_s`` of every point's chain, x and y components, each (n, K, S) [m].

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.formulation import NonFiniteError, Problem
+from pipeline.formulation import DegenerateStages, NonFiniteError, Problem
 from pipeline.ipopt_backend import run_ipopt
 from pipeline.scenario import BACKENDS
 
@@ -199,8 +199,8 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     except KeyboardInterrupt:
         tracker.interrupted = True
         ok, iterations, message, limit = False, len(tracker.records) - 1, "interrupted", False
-    except NonFiniteError as exc:             # NaN/Inf in an evaluation: stop, keep the best point so far
-        tracker.numerical = tracker.numerical or str(exc)
+    except (NonFiniteError, DegenerateStages) as exc:   # NaN/Inf, or a stage of no duration (SLSQP's trial
+        tracker.numerical = tracker.numerical or str(exc)  # points; IPOPT shortens its step): keep the best
         ok, iterations, message, limit = False, len(tracker.records) - 1, tracker.numerical, False
     finally:
         _restore_sigint(previous)

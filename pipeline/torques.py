@@ -102,7 +102,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     if not derivatives:
         return JointTorques(Q, share)
     dforce = _force_derivatives(kin, data, zmp, ground, share, rows, ia, ib)
-    ux, uy = kin.chain_vectors(q)
+    ux, uy = data.chain if data.chain is not None else kin.chain_vectors(q)
     curv = -(np.einsum("nks,nk->ns", ux, force[..., 0]) + np.einsum("nks,nk->ns", uy, force[..., 1]))
     jt = jac.transpose(0, 2, 1)
     dQ = {w: np.matmul(jt, dforce[w].reshape(jac.shape)) for w in ("q", "qd", "qdd")}

@@ -236,3 +236,24 @@ def test_ipopt_reads_jacobian_values_at_the_declared_pattern_whatever_the_arrays
         pruned = sparse.csr_array(np.where(np.arange(dense.size).reshape(dense.shape) % 3 == 0, 0.0, dense))
         np.testing.assert_array_equal(_values_on(pruned, pattern), np.where(
             (np.repeat(np.arange(count), np.diff(pattern[0])) * dense.shape[1] + pattern[1]) % 3 == 0, 0.0, expected))
+
+
+def test_a_stage_without_duration_is_refused_not_evaluated():
+    """End times that do not increase have no splines: the evaluation raises ``DegenerateStages``, which the
+    IPOPT callbacks turn into an evaluation error (IPOPT then shortens its step)."""
+    import cyipopt
+    import pytest
+
+    from pipeline.formulation import DegenerateStages
+    from pipeline.ipopt_backend import _evaluation_error
+
+    problem, x0 = small_problem()
+    lay = problem.layout
+    ctrl, durations = lay.split(x0)
+    durations[2] = -0.01
+    bad = lay.join(ctrl, durations)
+    with pytest.raises(DegenerateStages, match="stage 2"):
+        problem.evaluate(bad)
+    with pytest.raises(cyipopt.CyIpoptEvaluationError):
+        _evaluation_error(lambda x: problem.cost(x))(bad)
+    assert np.isfinite(problem.cost(x0)[0])            # the problem is still usable
