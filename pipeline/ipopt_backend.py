@@ -109,17 +109,17 @@ ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_v
 ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
 
 
-#: IPOPT's own scaling of the problem: none.  The rows are already scaled per family (``Term.scale``) and the
-#: objective by its start value (``solve._Scaled``).  IPOPT's default, gradient-based, divides the rows whose
-#: gradient at the start exceeds 100 and measures that gradient in the variables it is given: when the end
-#: times replaced the durations (issue 13) its factors changed with them, and pickup-250 went to another local
-#: optimum, 9 % costlier (ankle torque 3.24 N m/kg).  Without it the five built-ins reach the optima they
-#: reached with the durations as variables (climb-0.5 a 1.8 % cheaper one; push-500 through the load
-#: continuation).
-NLP_SCALING = "none"
+#: IPOPT's own scaling of the problem (``nlp_scaling_method``), chosen per phase by ``pipeline.predict``.  The
+#: rows are already scaled per family (``Term.scale``) and the objective by its start value (``solve._Scaled``);
+#: IPOPT's gradient-based method also divides the rows whose gradient at the start exceeds 100, measured in the
+#: variables it is given.  When the stage end times replaced the durations (issue 13) its factors changed with
+#: them, and in the full phase pickup-250 went to another local optimum, 9 % costlier (ankle 3.24 N m/kg);
+#: without it (``"none"``) the full phase reaches the optima of before, but push-500's kinematic phase stalled
+#: (119 iterations).  So: gradient-based for the kinematic phase, none for the full problem.
+SCALING = ("none", "gradient-based")
 
 
-def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False):
+def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False, scaling: str = "none"):
     """Solve the scaled NLP ``nlp`` (``solve._Scaled``) with IPOPT; the backend contract of ``solve.solve``."""
     try:
         import cyipopt
@@ -191,7 +191,7 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
                "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
-               "bound_relax_factor": 0.0, "nlp_scaling_method": NLP_SCALING, "sb": "yes"}
+               "bound_relax_factor": 0.0, "nlp_scaling_method": scaling, "sb": "yes"}
     options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
     for key, value in options.items():
         solver.add_option(key, value)

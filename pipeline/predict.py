@@ -106,9 +106,10 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     kinematic = Problem(problem.scenario, problem.body, replace(problem.options, stability_weight=0.0,
                                                                  effort_weight=0.0),
                         reference=problem.reference, families=KINEMATIC_FAMILIES)
-    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT)
+    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT); IPOPT's
+    # gradient-based scaling here, none in the full phase (pipeline.ipopt_backend.SCALING)
     first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
-                  tolerance=tolerance, log=_shifted(log, offset), strict=True)
+                  tolerance=tolerance, log=_shifted(log, offset), strict=True, scaling="gradient-based")
     phases = [_phase("kinematic", first)]
     if first.status.value in ("interrupted", "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.

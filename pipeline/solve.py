@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.formulation import DegenerateStages, NonFiniteError, Problem
-from pipeline.ipopt_backend import run_ipopt
+from pipeline.ipopt_backend import SCALING, run_ipopt
 from pipeline.scenario import BACKENDS
 
 
@@ -170,7 +170,7 @@ class _Tracker:
 
 def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iterations: int = 500,
           tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None,
-          strict: bool = False) -> SolveResult:
+          strict: bool = False, scaling: str = "none") -> SolveResult:
     """Minimize the problem's cost subject to its constraints from x0.
 
     The IPOPT backend may stop at its "acceptable" level (``ACCEPTABLE``: a
@@ -178,12 +178,17 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     moving) before the ``tolerance``.  Where that stop falls depends on the
     path the iterates took; ``strict`` makes it much tighter
     (``ACCEPTABLE_STRICT``), for a solve whose end point starts another.
+    ``scaling``: IPOPT's own scaling of the problem on top of the families'
+    (``nlp_scaling_method``: ``"none"`` or ``"gradient-based"``; see
+    ``pipeline.ipopt_backend.SCALING``).
 
     A SIGINT during the solve stops it cleanly: the result then has status
     ``interrupted`` and the best point found so far.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}")
+    if scaling not in SCALING:
+        raise ValueError(f"scaling must be one of {SCALING}, got {scaling!r}")
     nlp = _Scaled(problem, x0)
     lo, hi = problem.bounds()
     x0 = np.clip(x0, lo, hi)
@@ -193,7 +198,7 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": run_ipopt}[backend]
     previous = _catch_sigint(tracker)
     try:
-        extra = {"strict": strict} if backend == "ipopt" else {}
+        extra = {"strict": strict, "scaling": scaling} if backend == "ipopt" else {}
         x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker, **extra)
         tracker.visit(np.clip(x, lo, hi), iterations)
     except KeyboardInterrupt:
