@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from pipeline.body import load_body
-from pipeline.bspline import basis_samples, clamped_knot_vector
+from pipeline.bspline import basis_samples, clamped_knot_vector, window_derivatives
+from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
 
@@ -44,13 +45,18 @@ def main() -> None:
     knots, dknots = clamped_knot_vector(breaks)
     span = np.repeat(np.arange(3, 3 + 27), 4)[:n]
     frac = np.tile(np.linspace(0.0, 1.0, 4), 27)[:n]
-    spline = median_time(lambda: basis_samples(knots, dknots, span, frac), repeats=50)
+    window = window_derivatives(dknots, span)
+    spline = median_time(lambda: basis_samples(knots, window, span, frac), repeats=50)
+    _, local = Layout(9, 3, 13).time_window(span)          # the formulation's: the end times near each sample
+    spline_local = median_time(lambda: basis_samples(knots, local, span, frac), repeats=50)
     print(f"samples: {n}")
     print(f"kinematics + ZMP, values only:        {values * 1e3:7.3f} ms")
     print(f"kinematics + ZMP, all derivatives:    {derivs * 1e3:7.3f} ms")
     print(f"ratio derivatives / values:           {derivs / values:7.2f}")
     print(f"kinematics of all 25 points + derivs: {kin_all * 1e3:7.3f} ms")
-    print(f"B-spline basis + knot derivatives (28 knots, {n} samples): {spline * 1e3:7.3f} ms")
+    print(f"B-spline basis + derivatives w.r.t. the 28 breakpoints ({n} samples): {spline * 1e3:7.3f} ms")
+    print(f"B-spline basis + derivatives w.r.t. the {local.shape[2]} nearby end times (the formulation's): "
+          f"{spline_local * 1e3:7.3f} ms")
 
 
 if __name__ == "__main__":

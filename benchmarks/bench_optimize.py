@@ -20,6 +20,7 @@ import statistics
 import time
 
 import numpy as np
+from scipy import sparse
 
 from pipeline.derivcheck import finite_difference_jacobian
 from pipeline.formulation import Problem
@@ -57,7 +58,7 @@ class FiniteDifferenceProblem(Problem):
         out, row = [], 1
         for term, tv, lo, hi in Problem.constraint_values(self, x):
             m = len(tv.value)
-            out.append((term, dataclasses.replace(tv, jac=jac[row:row + m]), lo, hi))
+            out.append((term, dataclasses.replace(tv, jac=sparse.csr_array(jac[row:row + m])), lo, hi))
             row += m
         return out
 
