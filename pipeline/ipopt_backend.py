@@ -109,13 +109,14 @@ ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_v
 ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
 
 
-#: IPOPT's own scaling of the problem (``nlp_scaling_method``), chosen per phase by ``pipeline.predict``.  The
-#: rows are already scaled per family (``Term.scale``) and the objective by its start value (``solve._Scaled``);
-#: IPOPT's gradient-based method also divides the rows whose gradient at the start exceeds 100, measured in the
+#: IPOPT's own scaling of the problem (``nlp_scaling_method``); ``"none"`` by default.  The rows are already
+#: scaled per family (``Term.scale``) and the objective by its start value (``solve._Scaled``); IPOPT's
+#: gradient-based method also divides the rows whose gradient at the start exceeds 100, measured in the
 #: variables it is given.  When the stage end times replaced the durations (issue 13) its factors changed with
-#: them, and in the full phase pickup-250 went to another local optimum, 9 % costlier (ankle 3.24 N m/kg);
-#: without it (``"none"``) the full phase reaches the optima of before, but push-500's kinematic phase stalled
-#: (119 iterations).  So: gradient-based for the kinematic phase, none for the full problem.
+#: them: pickup-250 went to another local optimum, 9 % costlier (ankle 3.24 N m/kg).  Without it every
+#: built-in reaches the optimum of before, but push-500's kinematic phase stalls (119 iterations): a kinematic
+#: phase that does not converge is solved again with it (``pipeline.predict._direct``); with it in every
+#: kinematic phase, a 33-stage walk took 244 iterations instead of 104.
 SCALING = ("none", "gradient-based")
 
 

@@ -106,19 +106,26 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     kinematic = Problem(problem.scenario, problem.body, replace(problem.options, stability_weight=0.0,
                                                                  effort_weight=0.0),
                         reference=problem.reference, families=KINEMATIC_FAMILIES)
-    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT); IPOPT's
-    # gradient-based scaling here, none in the full phase (pipeline.ipopt_backend.SCALING)
-    first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
-                  tolerance=tolerance, log=_shifted(log, offset), strict=True, scaling="gradient-based")
+    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT)
+    limit = min(iterations, KINEMATIC_MAX_ITERATIONS)
+    first = solve(kinematic, x0, backend=backend, max_iterations=limit, tolerance=tolerance,
+                  log=_shifted(log, offset), strict=True)
     phases = [_phase("kinematic", first)]
+    spent, evaluations = first.iterations, first.evaluations
+    if not first.converged and first.status.value != "interrupted" and backend == "ipopt":
+        # again with IPOPT's own gradient-based scaling (pipeline.ipopt_backend.SCALING: push-500's stalled
+        # without it)
+        first = solve(kinematic, x0, backend=backend, max_iterations=limit, tolerance=tolerance,
+                      log=_shifted(log, offset + spent), strict=True, scaling="gradient-based")
+        phases.append(_phase("kinematic, gradient-based scaling", first))
+        spent, evaluations = spent + first.iterations, evaluations + first.evaluations
     if first.status.value in ("interrupted", "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
-        return first, phases
+        return replace(first, iterations=spent, evaluations=evaluations), phases
     result = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
-                   log=_shifted(log, offset + first.iterations))
+                   log=_shifted(log, offset + spent))
     phases.append(_phase("full", result))
-    return replace(result, iterations=first.iterations + result.iterations,
-                   evaluations=first.evaluations + result.evaluations), phases
+    return replace(result, iterations=spent + result.iterations, evaluations=evaluations + result.evaluations), phases
 
 
 def _shifted(log, offset: int):
