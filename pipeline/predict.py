@@ -112,10 +112,10 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
                   log=_shifted(log, offset), strict=True)
     phases = [_phase("kinematic", first)]
     spent, evaluations = first.iterations, first.evaluations
-    if not first.converged and first.status.value != "interrupted" and backend == "ipopt":
+    if not first.converged and first.status.value != "interrupted" and backend == "ipopt" and spent < limit:
         # again with IPOPT's own gradient-based scaling (pipeline.ipopt_backend.SCALING: push-500's stalled
-        # without it)
-        first = solve(kinematic, x0, backend=backend, max_iterations=limit, tolerance=tolerance,
+        # without it), within what is left of the kinematic phase's iterations
+        first = solve(kinematic, x0, backend=backend, max_iterations=limit - spent, tolerance=tolerance,
                       log=_shifted(log, offset + spent), strict=True, scaling="gradient-based")
         phases.append(_phase("kinematic, gradient-based scaling", first))
         spent, evaluations = spent + first.iterations, evaluations + first.evaluations
