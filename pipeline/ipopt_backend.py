@@ -109,18 +109,21 @@ ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_v
 ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
 
 
-#: IPOPT's own scaling of the problem (``nlp_scaling_method``); ``"none"`` by default.  The rows are already
-#: scaled per family (``Term.scale``) and the objective by its start value (``solve._Scaled``); IPOPT's
-#: gradient-based method also divides the rows whose gradient at the start exceeds 100, measured in the
-#: variables it is given.  When the stage end times replaced the durations (issue 13) its factors changed with
-#: them: pickup-250 went to another local optimum, 9 % costlier (ankle 3.24 N m/kg).  Without it every
-#: built-in reaches the optimum of before, but push-500's kinematic phase stalls (119 iterations): a kinematic
-#: phase that does not converge is solved again with it (``pipeline.predict._direct``); with it in every
-#: kinematic phase, a 33-stage walk took 244 iterations instead of 104.
-SCALING = ("none", "gradient-based")
+#: IPOPT's gradient-based scaling divides each row (and the objective) whose largest gradient at the start
+#: exceeds ``nlp_scaling_max_gradient`` down to it.  The rows are already scaled per family (``Term.scale``:
+#: one scaled unit about equally hard in every family) and the objective by its start value, so with
+#: IPOPT's default, 100, it rescaled nearly every row (438 of 448 in pickup-250's kinematic phase), and its
+#: factors are measured in the variables IPOPT is given: when the stage end times replaced the durations
+#: (issue 13) they changed, and pickup-250's full phase went to another local optimum, 9 % costlier (ankle
+#: 3.24 N m/kg).  Measured on the built-ins and on walks of 9 to 65 stages: the full problem with 1000
+#: (only outliers rescaled) keeps every built-in's optimum and took 82 iterations on 65 stages; without
+#: any scaling, 114, and the kinematic phase stalled on push-500 and failed on pickup-250 in one of two
+#: rounding paths; the kinematic phase keeps IPOPT's 100 (it converged in every case, 23-63 iterations).
+FULL_MAX_GRADIENT, KINEMATIC_MAX_GRADIENT = 1000.0, 100.0
 
 
-def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False, scaling: str = "none"):
+def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False,
+              scaling_max_gradient: float = FULL_MAX_GRADIENT):
     """Solve the scaled NLP ``nlp`` (``solve._Scaled``) with IPOPT; the backend contract of ``solve.solve``."""
     try:
         import cyipopt
@@ -192,7 +195,7 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
                "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
-               "bound_relax_factor": 0.0, "nlp_scaling_method": scaling, "sb": "yes"}
+               "bound_relax_factor": 0.0, "nlp_scaling_max_gradient": float(scaling_max_gradient), "sb": "yes"}
     options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
     for key, value in options.items():
         solver.add_option(key, value)

@@ -10,6 +10,7 @@ import numpy as np
 from pipeline.derivcheck import JacobianCheck, check_jacobian
 from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
+from pipeline.ipopt_backend import KINEMATIC_MAX_GRADIENT
 from pipeline.scenario import Scenario
 from pipeline.solve import IterationRecord, SolveResult, solve
 from pipeline.statics import StaticBalance, scenario_balance
@@ -106,26 +107,20 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     kinematic = Problem(problem.scenario, problem.body, replace(problem.options, stability_weight=0.0,
                                                                  effort_weight=0.0),
                         reference=problem.reference, families=KINEMATIC_FAMILIES)
-    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT)
-    limit = min(iterations, KINEMATIC_MAX_ITERATIONS)
-    first = solve(kinematic, x0, backend=backend, max_iterations=limit, tolerance=tolerance,
-                  log=_shifted(log, offset), strict=True)
+    # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT); IPOPT's
+    # default scaling threshold here (pipeline.ipopt_backend.FULL_MAX_GRADIENT)
+    first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
+                  tolerance=tolerance, log=_shifted(log, offset), strict=True,
+                  scaling_max_gradient=KINEMATIC_MAX_GRADIENT)
     phases = [_phase("kinematic", first)]
-    spent, evaluations = first.iterations, first.evaluations
-    if not first.converged and first.status.value != "interrupted" and backend == "ipopt" and spent < limit:
-        # again with IPOPT's own gradient-based scaling (pipeline.ipopt_backend.SCALING: push-500's stalled
-        # without it), within what is left of the kinematic phase's iterations
-        first = solve(kinematic, x0, backend=backend, max_iterations=limit - spent, tolerance=tolerance,
-                      log=_shifted(log, offset + spent), strict=True, scaling="gradient-based")
-        phases.append(_phase("kinematic, gradient-based scaling", first))
-        spent, evaluations = spent + first.iterations, evaluations + first.evaluations
     if first.status.value in ("interrupted", "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
-        return replace(first, iterations=spent, evaluations=evaluations), phases
+        return first, phases
     result = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
-                   log=_shifted(log, offset + spent))
+                   log=_shifted(log, offset + first.iterations))
     phases.append(_phase("full", result))
-    return replace(result, iterations=spent + result.iterations, evaluations=evaluations + result.evaluations), phases
+    return replace(result, iterations=first.iterations + result.iterations,
+                   evaluations=first.evaluations + result.evaluations), phases
 
 
 def _shifted(log, offset: int):

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.formulation import DegenerateStages, NonFiniteError, Problem
-from pipeline.ipopt_backend import SCALING, run_ipopt
+from pipeline.ipopt_backend import FULL_MAX_GRADIENT, run_ipopt
 from pipeline.scenario import BACKENDS
 
 
@@ -170,7 +170,7 @@ class _Tracker:
 
 def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iterations: int = 500,
           tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None,
-          strict: bool = False, scaling: str = "none") -> SolveResult:
+          strict: bool = False, scaling_max_gradient: float = FULL_MAX_GRADIENT) -> SolveResult:
     """Minimize the problem's cost subject to its constraints from x0.
 
     The IPOPT backend may stop at its "acceptable" level (``ACCEPTABLE``: a
@@ -178,17 +178,17 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     moving) before the ``tolerance``.  Where that stop falls depends on the
     path the iterates took; ``strict`` makes it much tighter
     (``ACCEPTABLE_STRICT``), for a solve whose end point starts another.
-    ``scaling``: IPOPT's own scaling of the problem on top of the families'
-    (``nlp_scaling_method``: ``"none"`` or ``"gradient-based"``; see
-    ``pipeline.ipopt_backend.SCALING``).
+    ``scaling_max_gradient``: IPOPT's gradient-based scaling divides a row (or
+    the objective) whose largest gradient at the start exceeds it down to it
+    (``pipeline.ipopt_backend.FULL_MAX_GRADIENT``).
 
     A SIGINT during the solve stops it cleanly: the result then has status
     ``interrupted`` and the best point found so far.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}")
-    if scaling not in SCALING:
-        raise ValueError(f"scaling must be one of {SCALING}, got {scaling!r}")
+    if not scaling_max_gradient > 0:
+        raise ValueError(f"scaling_max_gradient must be > 0, got {scaling_max_gradient!r}")
     nlp = _Scaled(problem, x0)
     lo, hi = problem.bounds()
     x0 = np.clip(x0, lo, hi)
@@ -198,7 +198,7 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": run_ipopt}[backend]
     previous = _catch_sigint(tracker)
     try:
-        extra = {"strict": strict, "scaling": scaling} if backend == "ipopt" else {}
+        extra = {"strict": strict, "scaling_max_gradient": scaling_max_gradient} if backend == "ipopt" else {}
         x, ok, iterations, message, limit = runner(nlp, x0, lo, hi, max_iterations, tolerance, tracker, **extra)
         tracker.visit(np.clip(x, lo, hi), iterations)
     except KeyboardInterrupt:

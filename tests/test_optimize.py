@@ -165,31 +165,3 @@ def test_steady_and_rest_tasks_hold_their_states(name):
     if (start, end) == ("free", "free"):
         pytest.skip(f"{name} has the paper's free ends (see its scenario file)")
 
-
-def test_a_kinematic_phase_that_stalls_is_solved_again_with_ipopts_scaling(monkeypatch):
-    """``predict._direct``: a kinematic phase that does not converge without IPOPT's own scaling is solved
-    again with it, from the same start, within what is left of the kinematic budget; the phases say so."""
-    from dataclasses import replace
-
-    import pipeline.predict as predict_module
-    from pipeline.scenario import load_scenario
-    from pipeline.solve import Status
-
-    calls = []
-    real = predict_module.solve
-
-    def solve(problem, x0, **kw):
-        calls.append((kw.get("scaling", "none"), kw["max_iterations"], kw.get("strict", False)))
-        result = real(problem, x0, **kw)
-        if len(calls) == 1:                       # pretend the first kinematic phase stalled after 7 iterations
-            return replace(result, status=Status.INFEASIBLE, iterations=7, message="stalled (test)")
-        return result
-
-    monkeypatch.setattr(predict_module, "solve", solve)
-    pred = predict_module.predict(load_scenario("walk"))
-    limit = min(load_scenario("walk").optimizer["max_iterations"], predict_module.KINEMATIC_MAX_ITERATIONS)
-    assert calls[0] == ("none", limit, True)
-    assert calls[1] == ("gradient-based", limit - 7, True)
-    assert calls[2][0] == "none" and not calls[2][2]                  # the full phase: no scaling
-    assert [p["phase"] for p in pred.phases] == ["kinematic", "kinematic, gradient-based scaling", "full"]
-    assert pred.result.converged and pred.result.iterations == 7 + sum(p["iterations"] for p in pred.phases[1:])
