@@ -54,7 +54,7 @@ def check_gradients(problem: Problem, x: np.ndarray, columns: int = 40, seed: in
                     rtol: float = 1e-5) -> list[JacobianCheck]:
     """Finite-difference check of the cost gradient and every constraint Jacobian at x.
 
-    Checks ``columns`` random columns (always including every stage duration).
+    Checks ``columns`` random columns (always including every stage end time).
     """
     lay = problem.layout
     rng = np.random.default_rng(seed)
@@ -108,7 +108,7 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
                                                                  effort_weight=0.0),
                         reference=problem.reference, families=KINEMATIC_FAMILIES)
     # strict: the full phase starts where this one stops (see pipeline.solve.ACCEPTABLE_STRICT); IPOPT's
-    # default scaling threshold here (pipeline.ipopt_backend.FULL_MAX_GRADIENT)
+    # default scaling threshold here (KINEMATIC_MAX_GRADIENT; see pipeline.ipopt_backend.FULL_MAX_GRADIENT)
     first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
                   tolerance=tolerance, log=_shifted(log, offset), strict=True,
                   scaling_max_gradient=KINEMATIC_MAX_GRADIENT)
@@ -211,7 +211,12 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
     problem, x0, template = build_problem(scenario)
     if perturbation is not None:
         relative, seed = perturbation
-        x0 = x0 * (1.0 + relative * np.random.default_rng(seed).standard_normal(x0.shape))
+        noise = 1.0 + relative * np.random.default_rng(seed).standard_normal(x0.shape)
+        lay = problem.layout
+        ctrl, durations = lay.split(x0)           # the noise on the control points and on the durations
+        lo, hi = problem.duration_bounds()
+        x0 = lay.join(ctrl * noise[:lay.n_ctrl_vars].reshape(ctrl.shape),
+                      np.clip(durations * noise[lay.time_slice], lo, hi))
         x0 = np.clip(x0, *problem.bounds())
     initial_violations = problem.violations(x0)
     checks = check_gradients(problem, x0) if gradient_check else []

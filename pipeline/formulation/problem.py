@@ -215,5 +215,5 @@ def _bad_jacobian_rows(jac) -> np.ndarray:
     return bad
 
 
-#: The bounds on x (joint limits, duration bounds) hold to this [rad, m or s].
+#: The bounds on x (the joint limits on the control points) hold to this [rad or m].
 BOUNDS_TOLERANCE = 1e-9
