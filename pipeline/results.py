@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import platform
 from dataclasses import asdict
 from importlib import metadata
@@ -12,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.atomic import atomic_write_bytes, atomic_write_text
+from pipeline.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
 from pipeline.stepping import FOOT_OF, footsteps
 
 
@@ -279,13 +278,6 @@ def write_results(prediction, out_dir) -> dict:
              coordinates=np.array(problem.body.coordinates), stage_names=np.array(summary["stage_names"]))
     atomic_write_text(out / "trajectory.csv", buf.getvalue())
     atomic_write_bytes(out / "solution.npz", npz.getvalue())
-    atomic_write_text(out / "result.json", json.dumps(summary, indent=2, sort_keys=False, default=_json) + "\n")
+    atomic_write_json(out / "result.json", summary)
     return summary
 
-
-def _json(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    raise TypeError(f"not JSON serializable: {type(value).__name__}")

@@ -212,3 +212,50 @@ def test_thresholds_come_from_the_scenario_then_the_command_line(walk_dir, tmp_p
     main(["validate", str(run), "--threshold", "root_drift_m=10"])
     doc = json.loads((run / "validation.json").read_text())
     assert doc["checks"]["root_drift_m"]["threshold"] == 10.0 and doc["checks"]["root_drift_m"]["passed"]
+
+
+def _strict(text: str):
+    """Parse JSON as strict parsers do (JavaScript, Go, serde, jq): NaN and Infinity are errors."""
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_every_json_written_is_strict_json_with_null_for_no_threshold(walk_dir, tmp_path):
+    """issue 15: result.json and validation.json parse with a strict parser; an info check's infinite
+    threshold is null (negative control: Python's default dump of the same document is refused)."""
+    import shutil
+
+    from pipeline.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(walk_dir, run)
+    assert main(["validate", str(run)]) == 0
+    for path in run.glob("*.json"):
+        _strict(path.read_text())
+    doc = _strict((run / "validation.json").read_text())
+    assert doc["checks"]["contact_friction_max"]["threshold"] is None
+    with pytest.raises(ValueError, match="Infinity"):
+        _strict(json.dumps({"threshold": float("inf")}))
+
+
+def test_written_files_get_the_permissions_open_would_give(tmp_path):
+    """issue 15: a new file gets 0666 less the umask (not mkstemp's 0600); an existing file keeps its mode."""
+    import os
+    import stat
+
+    from pipeline.atomic import atomic_write_json, atomic_write_text
+
+    saved = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+        assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == 0o644
+        os.umask(0o077)
+        atomic_write_json(tmp_path / "b.json", {"v": float("nan")})
+        assert stat.S_IMODE((tmp_path / "b.json").stat().st_mode) == 0o600
+        assert _strict((tmp_path / "b.json").read_text()) == {"v": None}
+        os.chmod(tmp_path / "a.txt", 0o640)
+        atomic_write_text(tmp_path / "a.txt", "y")
+        assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == 0o640
+    finally:
+        os.umask(saved)

@@ -155,15 +155,13 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
 
 def write_validation(validation: Validation, path) -> dict:
     """validation.json: ``passed``, per check its value and threshold, and the replay's timing."""
-    import json
-
-    from pipeline.atomic import atomic_write_text
+    from pipeline.atomic import atomic_write_json
 
     doc = {"passed": validation.passed, "failed": validation.failed(),
            "checks": {c.name: {"value": c.value, "threshold": c.threshold, "passed": c.passed}
                       for c in validation.checks},
            **validation.extra}
-    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+    atomic_write_json(path, doc)
     return doc
 
 
