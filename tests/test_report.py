@@ -147,3 +147,16 @@ def test_the_gl_backend_prefers_egl_then_osmesa_and_keeps_the_users_choice(monke
     monkeypatch.delenv("MUJOCO_GL")
     monkeypatch.setenv("DISPLAY", ":0")
     assert choose_backend() is None
+
+
+def test_realism_figure_draws_a_figure_without_data(tmp_path):
+    """A realism value written as null (strict JSON for NaN: no data) is drawn as missing, not a crash."""
+    from types import SimpleNamespace
+
+    from validate.report.figures import realism_figure
+
+    motion = SimpleNamespace(scenario=SimpleNamespace(name="t"))
+    figures = {"knee_swing_peak": {"value": None, "unit": "deg", "range": [50.0, 70.0], "outside": None},
+               "cadence": {"value": 100.0, "unit": "1/min", "range": [90.0, 120.0], "outside": False}}
+    realism_figure(motion, figures, tmp_path / "realism.png")
+    assert (tmp_path / "realism.png").stat().st_size > 0

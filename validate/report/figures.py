@@ -172,10 +172,11 @@ def realism_figure(motion, figures: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(9, 0.32 * len(rows) + 1.2))
     for k, (_, f) in enumerate(rows):
         lo, hi = f["range"]
-        x = (f["value"] - lo) / (hi - lo) if np.isfinite(f["value"]) else np.nan
+        value = np.nan if f["value"] is None else float(f["value"])       # null in result.json: no data
+        x = (value - lo) / (hi - lo) if np.isfinite(value) else np.nan
         ax.barh(k, 1.0, left=0.0, color="0.85", height=0.6)
         ax.plot(np.clip(x, -1.5, 2.5), k, "o", color="crimson" if f["outside"] else "seagreen")
-        ax.text(2.6, k, f"{f['value']:.3g} {f['unit']}  [{lo:g}, {hi:g}]", va="center", fontsize=7)
+        ax.text(2.6, k, f"{value:.3g} {f['unit']}  [{lo:g}, {hi:g}]", va="center", fontsize=7)
     ax.set_yticks(range(len(rows)), [name for name, _ in rows], fontsize=7)
     ax.set_xlim(-1.6, 4.2)
     ax.set_xticks([0, 1], ["range low", "range high"])
