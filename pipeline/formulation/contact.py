@@ -7,6 +7,7 @@ each family has one row per (instant, point).
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,11 +30,14 @@ class _PointRows(Term):
 
     def _layout(self):
         """(rows (R,), point names (R,)): fixed by the problem, built once."""
-        if getattr(self, "_layout_cache", None) is None:
-            rows, names = self._build_layout()
-            groups = [(name, np.flatnonzero([nm == name for nm in names])) for name in sorted(set(names))]
-            self._layout_cache = rows, names, groups
-        return self._layout_cache[:2]
+        return self._cached_layout[:2]
+
+    @cached_property
+    def _cached_layout(self):
+        """``_layout`` and, per point name, the indices of its rows."""
+        rows, names = self._build_layout()
+        groups = [(name, np.flatnonzero([nm == name for nm in names])) for name in sorted(set(names))]
+        return rows, names, groups
 
     def _build_layout(self):
         pr = self.problem
@@ -57,7 +61,7 @@ class _PointRows(Term):
         gq = np.zeros((len(rows), ev.q.shape[1]))
         gqd = np.zeros_like(gq)
         feet = self.problem.body.foot_points
-        for name, sel in self._layout_cache[2]:
+        for name, sel in self._cached_layout[2]:
             pos, vel, jac, dvel = ev.point(feet[name])
             r = rows[sel]
             if component == "y":

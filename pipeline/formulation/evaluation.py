@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
@@ -28,7 +30,7 @@ class Evaluation:
     """Everything one design vector implies, computed once and shared by all terms.
 
     Derivatives are local (``pipeline.formulation.layout``): a sample's quantities depend on its span's four
-    control points and on ``W`` end times (``time_cols``), so every Jacobian here is sparse: ``chain`` gives
+    control points and on ``W`` end times (``Layout.time_window``), so every Jacobian here is sparse: ``chain`` gives
     a ``scipy.sparse.csr_array`` and ``gauss_newton`` the values of ``Layout.hessian``.
     """
 
@@ -41,7 +43,7 @@ class Evaluation:
             raise DegenerateStages(f"stage {j} lasts {self.durations[j]:.3g} s")
         self.knots = lay.knots(self.durations)
         s = problem.samples
-        self.time_cols, window = problem.sample_window
+        _, window = problem.sample_window
         self.basis = basis_samples(self.knots, window, s.span, s.frac)
         self.q, self.qd, self.qdd, self.dq, self.dqd, self.dqdd = self.basis.curve(self.ctrl)
         b = self.basis
@@ -124,16 +126,12 @@ class Evaluation:
         n, k = self.q.shape
         b = self._basis3[:, order, :]                                            # (n, 4)
         d = (self.dq, self.dqd, self.dqdd)[order]                                # (n, k, W)
-        width = d.shape[2]
-        i, j, c = np.meshgrid(np.arange(4), np.arange(4), np.arange(k), indexing="ij")
-        keep = i >= j
-        cc = (b[:, i[keep]] * b[:, j[keep]])                                       # (n, 10 k)
+        pairs = _coordinate_pairs(k, d.shape[2])
+        cc = b[:, pairs.i] * b[:, pairs.j]                                       # (n, 10 k)
         tc = (b[:, None, :, None] * d.transpose(0, 2, 1)[:, :, None, :]).reshape(n, -1)   # (n, W 4 k)
-        w1, w2 = np.tril_indices(width)
-        tt = np.einsum("nkw,nkv->nwv", d, d)[:, w1, w2]                          # (n, W (W + 1) / 2)
+        tt = np.einsum("nkw,nkv->nwv", d, d)[:, pairs.w1, pairs.w2]              # (n, W (W + 1) / 2)
         values = np.concatenate([cc, tc, tt], axis=1) * weight[:, None]
-        a, bb = _coordinate_pairs(k, width)
-        where = pattern.position[self.problem.samples.span - 3][:, a, bb]       # (n, pairs)
+        where = pattern.position[self.problem.samples.span - 3][:, pairs.row, pairs.col]   # (n, pairs)
         return np.bincount(where.ravel(), values.ravel(), minlength=len(pattern.rows))
 
     def gauss_newton(self, rows: np.ndarray, weight: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
@@ -151,17 +149,33 @@ class Evaluation:
         g = group[order]
         used, start, count = np.unique(g, return_index=True, return_counts=True)
         slot = np.searchsorted(used, g)
+        at = (slot, np.arange(len(g)) - start[slot])               # each sorted row's (group, place) in a pad
         pad = np.zeros((len(used), count.max(), v.shape[1]))
-        pad[slot, np.arange(len(g)) - start[slot]] = v[order]
-        blocks = np.matmul((pad * _padded(weight[order], slot, start, count)[:, :, None]).transpose(0, 2, 1), pad)
+        pad[at] = v[order]
+        wpad = np.zeros(pad.shape[:2])
+        wpad[at] = weight[order]
+        blocks = np.matmul((pad * wpad[:, :, None]).transpose(0, 2, 1), pad)
         lower = pattern.lower[used]
         return np.bincount(pattern.position[used][lower], blocks[lower], minlength=len(pattern.rows))
 
 
-def _coordinate_pairs(k: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """The local (row, column) pairs, row >= column, of a coordinate residual's Gauss-Newton block over
-    ``Layout.row_columns`` (4 control points x ``k`` coordinates, then ``width`` end times): control point
-    pairs of the same coordinate, end time x control point, end time pairs."""
+@dataclass(frozen=True)
+class _CoordinatePairs:
+    """The entries of a coordinate residual's Gauss-Newton block (``Evaluation.coordinate_gauss_newton``):
+    local ``row`` >= ``col`` over ``Layout.row_columns``, in the order of its values: control point pairs
+    ``(i, j)``, i >= j, of the same coordinate; end time x control point; end time pairs ``(w1, w2)``."""
+
+    row: np.ndarray
+    col: np.ndarray
+    i: np.ndarray
+    j: np.ndarray
+    w1: np.ndarray
+    w2: np.ndarray
+
+
+@functools.lru_cache(maxsize=8)
+def _coordinate_pairs(k: int, width: int) -> _CoordinatePairs:
+    """``_CoordinatePairs`` for ``k`` coordinates and ``width`` end times (computed once per shape)."""
     i, j, c = np.meshgrid(np.arange(4), np.arange(4), np.arange(k), indexing="ij")
     keep = i >= j
     cc = (i[keep] * k + c[keep], j[keep] * k + c[keep])
@@ -169,11 +183,5 @@ def _coordinate_pairs(k: int, width: int) -> tuple[np.ndarray, np.ndarray]:
     tc = (4 * k + w.ravel(), a.ravel())
     w1, w2 = np.tril_indices(width)
     tt = (4 * k + w1, 4 * k + w2)
-    return tuple(np.concatenate(p) for p in zip(cc, tc, tt, strict=True))
-
-
-def _padded(values: np.ndarray, slot: np.ndarray, start: np.ndarray, count: np.ndarray) -> np.ndarray:
-    """``values`` (sorted by group) laid out as (groups, max count), zero-padded."""
-    out = np.zeros((len(count), count.max()))
-    out[slot, np.arange(len(values)) - start[slot]] = values
-    return out
+    row, col = (np.concatenate(p) for p in zip(cc, tc, tt, strict=True))
+    return _CoordinatePairs(row, col, i[keep], j[keep], w1, w2)

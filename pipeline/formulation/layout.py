@@ -75,10 +75,6 @@ class Layout:
         return (x[: self.n_ctrl_vars].reshape(self.n_ctrl, self.n_coord),
                 np.diff(x[self.time_slice], prepend=0.0))
 
-    def times(self, x: np.ndarray) -> np.ndarray:
-        """Stage end times ``T_1 .. T_S`` (S,) [s] of a design vector."""
-        return x[self.time_slice]
-
     def join(self, ctrl: np.ndarray, durations: np.ndarray) -> np.ndarray:
         """The design vector of control points (n_ctrl, 13) and stage durations (S,) [s] (end times their sums)."""
         return np.concatenate([np.asarray(ctrl, float).ravel(), np.cumsum(np.asarray(durations, float))])
