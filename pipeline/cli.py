@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from pipeline.errors import InputError
 
@@ -56,9 +57,8 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from pipeline.predict import predict
+    from pipeline.app.run import optimize_to
     from pipeline.scenario import load_scenario
-    from validate.mjcf import write_run
 
     scenario = load_scenario(args.scenario)
     if args.max_iterations is not None and args.max_iterations < 1:
@@ -73,11 +73,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     if not quiet:
         print(f"optimizing {scenario.name} ({scenario.source}) with {args.backend or scenario.optimizer['backend']}")
-    prediction = predict(scenario, backend=args.backend, max_iterations=args.max_iterations, log=log,
-                         gradient_check=args.check_gradients)
+    prediction, summary = optimize_to(scenario, out, backend=args.backend, max_iterations=args.max_iterations,
+                                      log=log, gradient_check=args.check_gradients)
     for check in prediction.gradient_checks:
         print(f"  gradient check {check}")
-    summary = write_run(prediction, out)
     if not quiet:
         _print_summary(summary, out)
     if not summary["converged"] and summary["status"] != "interrupted":
@@ -91,8 +90,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from validate.compare import DEFAULT_THRESHOLDS, validate_plan, write_replay, write_validation
-    from validate.plan import load_plan
+    from pipeline.app.run import validate_directory
+    from validate.compare import DEFAULT_THRESHOLDS
 
     thresholds = {}
     for item in args.threshold or []:
@@ -110,10 +109,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         except ValueError:
             wanted = "true or false" if isinstance(DEFAULT_THRESHOLDS[name], bool) else "a number"
             raise InputError("command line", f"--threshold {name}", f"expected {wanted}, got {value!r}") from None
-    plan = load_plan(args.directory)
-    validation = validate_plan(plan, thresholds)
-    write_validation(validation, plan.directory / "validation.json")
-    write_replay(validation, plan.directory / "replay.npz")
+    validation, _ = validate_directory(args.directory, thresholds)
     print(f"{'check':<32} {'value':>12} {'threshold':>12}  result")
     for c in validation.checks:
         value = str(c.value) if isinstance(c.value, bool) else f"{c.value:.4g}"
@@ -123,7 +119,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     stopped = validation.extra.get("replay_diverged_at_s")
     if stopped is not None:
         print(f"replay stopped at t = {stopped:.3f} s: the simulated body could not follow the plan")
-    print(f"replay {validation.extra['replay_wall_time_s']:.2f} s; wrote {plan.directory / 'validation.json'}")
+    print(f"replay {validation.extra['replay_wall_time_s']:.2f} s; wrote {Path(args.directory) / 'validation.json'}")
     if not validation.passed:
         print(f"gaitzmp: validation failed: {', '.join(validation.failed())}", file=sys.stderr)
         return EXIT_FAILED
@@ -148,10 +144,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from pipeline.motion import load_motion
-    from validate.report.figures import write_report
+    from pipeline.app.run import report_directory
 
-    written = write_report(load_motion(args.directory))
+    written = report_directory(args.directory)
     if not getattr(args, "quiet", False) or args.command == "report":
         print("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
@@ -189,6 +184,104 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     view(load_plan(args.directory), args.speed)
     return EXIT_OK
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pipeline.app.sweep import SweepOptions, run_sweep
+    from pipeline.app.sweepfile import load_sweep
+
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise InputError("command line", "--max-iterations", f"expected a positive integer, got {args.max_iterations}")
+    if args.point_timeout is not None and not args.point_timeout > 0:
+        raise InputError("command line", "--point-timeout", f"expected seconds > 0, got {args.point_timeout:g}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("command line", "--workers", f"expected a positive integer, got {args.workers}")
+    if args.serial and (args.scheduler or args.scheduler_file or args.workers):
+        raise InputError("command line", "--serial", "runs in this process: give no --scheduler, --scheduler-file "
+                         "or --workers with it")
+    if args.scheduler_file and not Path(args.scheduler_file).is_file():
+        raise InputError(args.scheduler_file, "", "no such scheduler file (written by 'dask scheduler "
+                         "--scheduler-file FILE')")
+    sweep = load_sweep(args.sweep)
+    out = Path(args.output or f"runs/{sweep.name}")
+    options = SweepOptions(validate=not args.no_validate, report=not args.no_report, warm_start=args.warm_start,
+                           backend=args.backend, max_iterations=args.max_iterations,
+                           point_timeout_s=args.point_timeout)
+    where = ("this process, one point at a time" if args.serial else args.scheduler or args.scheduler_file
+             or "a local Dask cluster")
+    if not args.quiet:
+        print(f"sweep {sweep.name} ({sweep.source}): {len(sweep.points)} points of {Path(sweep.base).stem}, "
+              f"{sweep.mode} of {', '.join(sweep.axes)}; on {where}; into {out}", flush=True)
+    progress = None if args.quiet else _sweep_progress(len(sweep.points))
+    try:
+        outcome = run_sweep(sweep, out, options, scheduler=args.scheduler, scheduler_file=args.scheduler_file,
+                            workers=args.workers, serial=args.serial, progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    figure = _sweep_figure(sweep, outcome)
+    passed = sum(bool(r.get("passed")) for r in outcome.rows)
+    statuses = {}
+    for r in outcome.rows:
+        statuses[r.get("status")] = statuses.get(r.get("status"), 0) + 1
+    print(f"sweep {sweep.name}: {passed} of {len(outcome.rows)} points passed ("
+          + ", ".join(f"{n} {s}" for s, n in statuses.items()) + f"); ran {outcome.ran}, skipped "
+          f"{outcome.skipped} finished before; {outcome.wall_time_s:.1f} s; wrote {out / 'sweep.csv'}, "
+          f"sweep.json{', sweep.png' if figure else ''}")
+    for r in outcome.rows:
+        if not r.get("passed") and r.get("status") != "not run":
+            why = r.get("error") or r.get("validation_failed") or r.get("message", "")
+            print(f"  {r['dir']}: {r['status']}{': ' + why if why else ''}", file=sys.stderr)
+    if outcome.interrupted:
+        print("gaitzmp: sweep interrupted; the finished points are kept: the same command resumes",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK if outcome.all_passed else EXIT_FAILED
+
+
+def _sweep_figure(sweep, outcome) -> bool:
+    """sweep.png from the rows (False, with the reason on stderr, when it cannot be drawn)."""
+    import json
+
+    try:
+        from validate.report.sweep_figure import draw_sweep
+
+        draw_sweep(json.loads((outcome.directory / "sweep.json").read_text()), outcome.rows,
+                   outcome.directory / "sweep.png")
+    except InputError as exc:
+        print(f"gaitzmp: no sweep.png: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
+class _sweep_progress:
+    """The sweep's progress: a bar on a terminal (tqdm), else one line per finished point."""
+
+    def __init__(self, total: int) -> None:
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="point", dynamic_ncols=True, file=sys.stderr)
+
+    def __call__(self, state: dict, row: dict | None) -> None:
+        if self.bar is not None:
+            if self.bar.n == 0 and state["skipped"]:
+                self.bar.reset(total=state["total"] - state["skipped"])
+            self.bar.n = state["done"] - state["skipped"]
+            self.bar.set_postfix_str(f"running {state['running']}, failed {state['failed']}, "
+                                     f"skipped {state['skipped']}", refresh=False)
+            self.bar.refresh()
+        elif row is not None:
+            verdict = "passed" if row.get("passed") else row.get("status")
+            print(f"  [{state['done']}/{state['total']}] {row['dir']}: {verdict}"
+                  + (f", {row['solve_s']:.1f} s" if isinstance(row.get("solve_s"), float) else "")
+                  + f" ({state['running']} running, {state['failed']} failed, {state['elapsed_s']:.0f} s)",
+                  flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _print_summary(summary: dict, out: str) -> None:
@@ -292,6 +385,27 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="optimize a scenario, validate it in MuJoCo, draw the report")
     _optimize_arguments(p)
     p.set_defaults(run=_cmd_run)
+
+    from pipeline.scenario import BACKENDS
+
+    p = sub.add_parser("sweep", help="run every point of a sweep file (optimize, validate, draw) on Dask")
+    p.add_argument("sweep", help="sweep YAML file (base scenario and axes)")
+    p.add_argument("-o", "--output", help="output directory [runs/<sweep name>]")
+    p.add_argument("--no-validate", action="store_true", help="optimize only, no MuJoCo replay")
+    p.add_argument("--no-report", action="store_true", help="no figures per point (sweep.png is drawn)")
+    p.add_argument("--warm-start", choices=["none", "neighbour"], default="none",
+                   help="start a point from its nearest converged neighbour's solution [none: the generic guess]")
+    p.add_argument("--backend", choices=list(BACKENDS), help="optimizer [each scenario's]")
+    p.add_argument("--max-iterations", type=int, help="iteration limit per continuation phase [scenario's]")
+    p.add_argument("--point-timeout", type=float, metavar="S",
+                   help="stop a point's optimization after S seconds (status timeout) [none]")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://HOST:8786")
+    g.add_argument("--scheduler-file", metavar="FILE", help="an existing Dask scheduler's file")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster [one per core]")
+    p.add_argument("--serial", action="store_true", help="no Dask: the points one after the other in this process")
+    p.add_argument("--quiet", action="store_true", help="no progress: the summary and the failures only")
+    p.set_defaults(run=_cmd_sweep)
     return parser
 
 

@@ -203,7 +203,8 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
     status = info["status"]
     tracker.visit(x, count[0])
     ok = status in (0, 1)
-    if status == 5 and tracker.stalled is None and tracker.numerical is None:    # user requested stop (SIGINT)
+    # user requested stop: SIGINT unless the tracker stopped it for a reason of its own
+    if status == 5 and tracker.stalled is None and tracker.numerical is None and not tracker.timed_out:
         tracker.interrupted = True
     return x, ok, count[0], info["status_msg"].decode() if isinstance(info["status_msg"], bytes) \
         else str(info["status_msg"]), status == -1

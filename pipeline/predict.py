@@ -99,8 +99,12 @@ def scaled_scenario(scenario: Scenario, factor: float) -> Scenario:
     return replace(scenario, loads=tuple(ld.scaled(factor) for ld in scenario.loads), slope=factor * scenario.slope)
 
 
+#: Outcomes that end a prediction at once, whatever the strategy: the user's Ctrl-C, the time limit.
+STOPPED = ("interrupted", "timeout")
+
+
 def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
-            offset: int = 0) -> tuple[SolveResult, list]:
+            offset: int = 0, deadline: float | None = None) -> tuple[SolveResult, list]:
     """Phase 1 (kinematic) then phase 2 (full) from x0; the result's counts cover both phases."""
     # no stability or effort cost: without the ZMP constraints the ground forces (and so the torques) are
     # those of a motion that cannot stand
@@ -111,13 +115,13 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     # default scaling threshold here (KINEMATIC_MAX_GRADIENT; see pipeline.ipopt_backend.FULL_MAX_GRADIENT)
     first = solve(kinematic, x0, backend=backend, max_iterations=min(iterations, KINEMATIC_MAX_ITERATIONS),
                   tolerance=tolerance, log=_shifted(log, offset), strict=True,
-                  scaling_max_gradient=KINEMATIC_MAX_GRADIENT)
+                  scaling_max_gradient=KINEMATIC_MAX_GRADIENT, deadline=deadline)
     phases = [_phase("kinematic", first)]
-    if first.status.value in ("interrupted", "infeasible"):
+    if first.status.value in (*STOPPED, "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
         return first, phases
     result = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
-                   log=_shifted(log, offset + first.iterations))
+                   log=_shifted(log, offset + first.iterations), deadline=deadline)
     phases.append(_phase("full", result))
     return replace(result, iterations=first.iterations + result.iterations,
                    evaluations=first.evaluations + result.evaluations), phases
@@ -131,7 +135,7 @@ def _shifted(log, offset: int):
 
 
 def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations: int, tolerance: float, log,
-                  offset: int) -> tuple[SolveResult, list, float]:
+                  offset: int, deadline: float | None = None) -> tuple[SolveResult, list, float]:
     """Solve with the loads and slope scaled from 0 up to 1, each step started from the last one solved.
 
     The unloaded problem is solved first from its own generic initial guess
@@ -146,7 +150,7 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     """
     phases: list = []
     unloaded, x0, _ = build_problem(scaled_scenario(scenario, 0.0))
-    result, parts = _direct(unloaded, x0, backend, iterations, tolerance, log, offset)
+    result, parts = _direct(unloaded, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += [dict(p, phase=f"continuation 0: {p['phase']}") for p in parts]
     if not result.converged:
         return result, phases, 0.0
@@ -162,11 +166,11 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
         target = problem if factor == 1.0 else Problem(scaled_scenario(scenario, factor), problem.body,
                                                        problem.options, reference=problem.reference)
         res = solve(target, x, backend=backend, max_iterations=min(iterations, budget), tolerance=tolerance,
-                    log=_shifted(log, offset))
+                    log=_shifted(log, offset), deadline=deadline)
         offset += res.iterations
         budget -= res.iterations
         phases.append(_phase(f"continuation {factor:.4g}", res))
-        if res.status.value == "interrupted":
+        if res.status.value in STOPPED:
             return res, phases, solved
         if res.converged:
             solved, x, last = factor, res.x, res
@@ -182,7 +186,8 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
 
 
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
-            log=None, gradient_check: bool = False, perturbation: tuple[float, int] | None = None) -> Prediction:
+            log=None, gradient_check: bool = False, perturbation: tuple[float, int] | None = None,
+            start: tuple[np.ndarray, np.ndarray] | None = None, time_limit_s: float | None = None) -> Prediction:
     """Optimize the motion of a scenario from its generic initial guess.
 
     Strategy ``direct``: phase 1 (``kinematic``) solves the stance, no-slip,
@@ -203,8 +208,18 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
 
     ``perturbation = (relative, seed)`` multiplies the initial guess by
     ``1 + relative * N(0, 1)`` noise (tests of robustness to rounding).
+
+    ``start = (control_points, stage_durations)``, shaped as in
+    ``solution.npz``: a motion of this problem's layout to start from instead
+    (a sweep's warm start: the converged solution of a neighbouring point;
+    a different layout is a ``ValueError``).
+    Strategy ``warm-start`` solves the full problem from it at once (it is
+    kinematically feasible already); when that does not converge, the
+    prediction goes on from the generic guess as above, and the strategy
+    says so.  ``time_limit_s`` stops every solve at the first iterate past
+    it (status ``timeout``, the best point kept).
     """
-    start = time.perf_counter()
+    begin = time.perf_counter()
     backend = backend or scenario.optimizer["backend"]
     iterations = max_iterations or scenario.optimizer["max_iterations"]
     tolerance = scenario.optimizer["tolerance"]
@@ -218,21 +233,42 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
         x0 = lay.join(ctrl * noise[:lay.n_ctrl_vars].reshape(ctrl.shape),
                       np.clip(durations * noise[lay.time_slice], lo, hi))
         x0 = np.clip(x0, *problem.bounds())
-    initial_violations = problem.violations(x0)
+    deadline = None if time_limit_s is None else time.monotonic() + time_limit_s
     checks = check_gradients(problem, x0) if gradient_check else []
-    result, phases = _direct(problem, x0, backend, iterations, tolerance, log)
+    phases, offset, warm = [], 0, None
+    if start is not None:
+        ctrl, durations = (np.asarray(a, float) for a in start)
+        expected = problem.layout.split(x0)
+        if ctrl.shape != expected[0].shape or durations.shape != expected[1].shape:
+            raise ValueError(f"start: {ctrl.shape} control points and {durations.shape} durations; this problem "
+                             f"has {expected[0].shape} and {expected[1].shape}")
+        given = np.clip(problem.layout.join(ctrl, durations), *problem.bounds())
+        warm = solve(problem, given, backend=backend, max_iterations=iterations, tolerance=tolerance, log=log,
+                     deadline=deadline)
+        phases, offset = [_phase("warm-start", warm)], warm.iterations
+        if warm.converged or warm.status.value in STOPPED:
+            return Prediction(scenario, problem, template, given, warm, problem.violations(given),
+                              time.perf_counter() - begin, backend, checks, phases,
+                              {"name": "warm-start", "load_factor_solved": 1.0 if warm.converged else None})
+    initial_violations = problem.violations(x0)
+    result, direct = _direct(problem, x0, backend, iterations, tolerance, log, offset, deadline)
+    phases += direct
     strategy = {"name": "direct", "load_factor_solved": 1.0 if result.converged else None}
+    if warm is not None:                    # the generic guess after the warm start failed
+        strategy["name"] = "warm-start, then direct"
+        result = replace(result, iterations=result.iterations + warm.iterations,
+                         evaluations=result.evaluations + warm.evaluations)
     statics = None
-    if not result.converged and result.status.value not in ("interrupted", "failed"):
+    if not result.converged and result.status.value not in (*STOPPED, "failed"):
         statics = static_check(scenario, problem)
         loaded = bool(scenario.loads) or scenario.slope != 0.0
         if loaded and (statics is None or statics.feasible):
             cont, steps, solved = _continuation(scenario, problem, backend, iterations, tolerance, log,
-                                                result.iterations)
+                                                result.iterations, deadline)
             phases += steps
             iterations_all = result.iterations + sum(p["iterations"] for p in steps)
             evaluations_all = result.evaluations + sum(p["evaluations"] for p in steps)
-            if (cont.converged and solved == 1.0) or cont.status.value == "interrupted":
+            if (cont.converged and solved == 1.0) or cont.status.value in STOPPED:
                 result = cont
                 strategy = {"name": "load-continuation", "load_factor_solved": solved}
             else:
@@ -242,7 +278,7 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
                 strategy = {"name": "direct, then load-continuation", "load_factor_solved": solved}
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
-                      time.perf_counter() - start, backend, checks, phases, strategy, statics)
+                      time.perf_counter() - begin, backend, checks, phases, strategy, statics)
 
 
 def _phase(name: str, res: SolveResult) -> dict:

@@ -32,13 +32,14 @@ that stage's mirror) and ``free`` where it does not.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
 from pipeline.errors import InputError
-from pipeline.schema import Reader, read_yaml
+from pipeline.schema import Reader, describe, printable, read_yaml
 from pipeline.zmp import AppliedLoad
 
 #: Stage types of the stepping pattern (SPEC section 5) and the one that follows each.
@@ -52,6 +53,17 @@ MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS"}
 #: validate/compare.py); a scenario's ``validation`` section overrides them.
 VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
 MAX_SLOPE_RAD = 1.2
+#: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
+
+
+def check_name(r: Reader, value: object, field: str) -> str:
+    """A scenario or sweep name: letters, digits, ``.``, ``_``, ``-``, not starting with a dot (InputError)."""
+    if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
+        shown = printable(value) if isinstance(value, str) and 0 < len(value) <= 40 else describe(value)
+        raise r.fail(field, f"expected a name of letters, digits, '.', '_' and '-' (at most 128, not starting "
+                     f"with a dot; it names the output directory), got {shown}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -122,7 +134,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     top = r.mapping(doc, "", {"name", "body", "ground", "loads", "stepping", "boundary", "boundary_states",
                               "samples_per_stage", "optimizer", "formulation", "validation"},
                     {"name", "stepping", "boundary"})
-    name = r.string(top["name"], "name")
+    name = check_name(r, top["name"], "name")
     body_doc = r.mapping(top.get("body", {}), "body", {"model", "mass", "height"})
     model = r.string(body_doc.get("model", "human13"), "body.model")
     if not model_path(model).exists():

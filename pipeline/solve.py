@@ -27,6 +27,7 @@ class Status(enum.StrEnum):
     ITERATION_LIMIT = "iteration_limit"
     FAILED = "failed"
     INTERRUPTED = "interrupted"
+    TIMEOUT = "timeout"
 
 
 @dataclass(frozen=True)
@@ -116,8 +117,9 @@ STALL_VIOLATION = 100.0
 class _Tracker:
     """Keeps the best point, writes the progress log, notices a Ctrl-C (SIGINT) and a hopeless solve."""
 
-    def __init__(self, problem: Problem, log: Callable[[IterationRecord], None] | None) -> None:
-        self.problem, self.log_fn = problem, log
+    def __init__(self, problem: Problem, log: Callable[[IterationRecord], None] | None,
+                 deadline: float | None = None) -> None:
+        self.problem, self.log_fn, self.deadline = problem, log, deadline
         self.tolerances = problem.tolerances()
         self.start = time.perf_counter()
         self.best_x, self.best_key = None, None
@@ -125,10 +127,11 @@ class _Tracker:
         self.interrupted = False
         self.stalled: str | None = None
         self.numerical: str | None = None          # the first NaN/Inf seen, where it arose
+        self.timed_out = False
 
     @property
     def stop(self) -> bool:
-        return self.interrupted or self.stalled is not None or self.numerical is not None
+        return self.interrupted or self.timed_out or self.stalled is not None or self.numerical is not None
 
     def guard(self, fn):
         """``fn`` with the first NaN/Inf (NonFiniteError) recorded before it propagates (IPOPT callbacks)."""
@@ -164,13 +167,16 @@ class _Tracker:
         rec = IterationRecord(iteration, cost, viol, time.perf_counter() - self.start)
         self.records.append(rec)
         self._check_stall()
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            self.timed_out = True
         if self.log_fn is not None:
             self.log_fn(rec)
 
 
 def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iterations: int = 500,
           tolerance: float = 1e-6, log: Callable[[IterationRecord], None] | None = None,
-          strict: bool = False, scaling_max_gradient: float = FULL_MAX_GRADIENT) -> SolveResult:
+          strict: bool = False, scaling_max_gradient: float = FULL_MAX_GRADIENT,
+          deadline: float | None = None) -> SolveResult:
     """Minimize the problem's cost subject to its constraints from x0.
 
     The IPOPT backend may stop at its "acceptable" level (``ACCEPTABLE``: a
@@ -183,7 +189,9 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     (``pipeline.ipopt_backend.FULL_MAX_GRADIENT``).
 
     A SIGINT during the solve stops it cleanly: the result then has status
-    ``interrupted`` and the best point found so far.
+    ``interrupted`` and the best point found so far.  ``deadline`` (a
+    ``time.monotonic()`` instant) stops it the same way at the first iterate
+    past it, with status ``timeout`` (the time limit of a sweep's point).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}")
@@ -192,7 +200,7 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     nlp = _Scaled(problem, x0)
     lo, hi = problem.bounds()
     x0 = np.clip(x0, lo, hi)
-    tracker = _Tracker(problem, log)
+    tracker = _Tracker(problem, log, deadline)
     tracker.visit(x0, 0)
     t0 = time.perf_counter()
     runner = {"scipy-slsqp": _scipy, "nlopt-slsqp": _nlopt, "ipopt": run_ipopt}[backend]
@@ -214,6 +222,8 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
     feasible = scaled_violation(viol, problem.tolerances()) <= 1.0
     if tracker.interrupted:
         status, message = Status.INTERRUPTED, "interrupted by the user (SIGINT)"
+    elif tracker.timed_out:
+        status, message = Status.TIMEOUT, "stopped at the time limit"
     elif tracker.numerical is not None:
         status, message = Status.FAILED, tracker.numerical
     elif tracker.stalled is not None:

@@ -1,0 +1,46 @@
+"""One scenario from YAML to checked files: optimize, validate in MuJoCo, draw (``gaitzmp run``, a sweep's point).
+
+Each step is one call, used by the command line and by every point of a
+sweep alike, so a sweep's point is exactly ``gaitzmp run`` of its scenario.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def optimize_to(scenario, out, *, backend: str | None = None, max_iterations: int | None = None, log=None,
+                gradient_check: bool = False, start=None, time_limit_s: float | None = None):
+    """Optimize ``scenario`` (``pipeline.predict.predict``) and write its run directory ``out``.
+
+    Returns ``(prediction, summary)``: the ``Prediction`` and result.json's data.
+    """
+    from pipeline.predict import predict
+    from validate.mjcf import write_run
+
+    prediction = predict(scenario, backend=backend, max_iterations=max_iterations, log=log,
+                         gradient_check=gradient_check, start=start, time_limit_s=time_limit_s)
+    return prediction, write_run(prediction, out)
+
+
+def validate_directory(directory, thresholds: dict | None = None):
+    """Replay a run directory in MuJoCo, check it, write validation.json and replay.npz.
+
+    Returns ``(validation, document)``: the ``validate.compare.Validation`` and validation.json's data.
+    """
+    from validate.compare import validate_plan, write_replay, write_validation
+    from validate.plan import load_plan
+
+    plan = load_plan(directory)
+    validation = validate_plan(plan, thresholds)
+    document = write_validation(validation, plan.directory / "validation.json")
+    write_replay(validation, plan.directory / "replay.npz")
+    return validation, document
+
+
+def report_directory(directory) -> list[Path]:
+    """Draw a run directory's figures (``validate.report.figures.write_report``); the files written."""
+    from pipeline.motion import load_motion
+    from validate.report.figures import write_report
+
+    return write_report(load_motion(directory))
