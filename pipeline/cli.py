@@ -330,9 +330,19 @@ def _optimize_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--verbose", action="store_true", help="print every iteration")
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("gaitzmp")
+    except PackageNotFoundError:              # run from a source tree that was not installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gaitzmp", description="Predict gait-driven human motion by ZMP-based "
                      "optimization and validate it in MuJoCo.")
+    parser.add_argument("--version", action="version", version=f"gaitzmp {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("model", help="write the MJCF model of a body (and scenario) and print a table")
     p.add_argument("scenario", nargs="?", help="scenario name or YAML file (default: the body model's defaults)")

@@ -16,6 +16,10 @@ from pipeline.solve import IterationRecord, SolveResult, solve
 from pipeline.statics import StaticBalance, scenario_balance
 
 
+class IncompatibleStart(ValueError):
+    """A start (``predict(start=...)``) shaped for another layout: other stages or spans."""
+
+
 @dataclass
 class Prediction:
     """Everything an optimize run produced (see ``pipeline.results`` for the files)."""
@@ -212,7 +216,7 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
     ``start = (control_points, stage_durations)``, shaped as in
     ``solution.npz``: a motion of this problem's layout to start from instead
     (a sweep's warm start: the converged solution of a neighbouring point;
-    a different layout is a ``ValueError``).
+    a different layout is an ``IncompatibleStart``).
     Strategy ``warm-start`` solves the full problem from it at once (it is
     kinematically feasible already); when that does not converge, the
     prediction goes on from the generic guess as above, and the strategy
@@ -240,8 +244,8 @@ def predict(scenario: Scenario, backend: str | None = None, max_iterations: int 
         ctrl, durations = (np.asarray(a, float) for a in start)
         expected = problem.layout.split(x0)
         if ctrl.shape != expected[0].shape or durations.shape != expected[1].shape:
-            raise ValueError(f"start: {ctrl.shape} control points and {durations.shape} durations; this problem "
-                             f"has {expected[0].shape} and {expected[1].shape}")
+            raise IncompatibleStart(f"start: {ctrl.shape} control points and {durations.shape} durations; this "
+                                    f"problem has {expected[0].shape} and {expected[1].shape}")
         given = np.clip(problem.layout.join(ctrl, durations), *problem.bounds())
         warm = solve(problem, given, backend=backend, max_iterations=iterations, tolerance=tolerance, log=log,
                      deadline=deadline)
@@ -287,4 +291,4 @@ def _phase(name: str, res: SolveResult) -> dict:
             "message": res.message}
 
 
-__all__ = ["Prediction", "predict", "build_problem", "check_gradients", "IterationRecord"]
+__all__ = ["Prediction", "IncompatibleStart", "predict", "build_problem", "check_gradients", "IterationRecord"]

@@ -129,6 +129,30 @@ def test_warm_start_order_walks_from_the_solved_points_and_spreads_the_first_one
     assert [plain.take({}, [], [])[0].index for _ in range(5)] == [0, 1, 2, 3, 4]
 
 
+# ----------------------------------------------------------------------------- the core calls a sweep relies on
+
+
+def test_a_start_of_another_layout_is_refused_before_any_solve():
+    import numpy as np
+
+    from pipeline.predict import IncompatibleStart, predict
+    from pipeline.scenario import load_scenario
+
+    with pytest.raises(IncompatibleStart, match="control points"):
+        predict(load_scenario(str(BASE)), start=(np.zeros((10, 13)), np.full(5, 0.26)))
+
+
+def test_a_solve_past_its_deadline_stops_with_status_timeout_and_keeps_its_best_point():
+    from pipeline.predict import build_problem
+    from pipeline.scenario import load_scenario
+    from pipeline.solve import Status, solve
+
+    problem, x0, _ = build_problem(load_scenario(str(BASE)))
+    res = solve(problem, x0, deadline=time.monotonic())
+    assert res.status is Status.TIMEOUT and res.iterations <= 2 and res.x is not None
+    assert res.message == "stopped at the time limit"
+
+
 # ----------------------------------------------------------------------------- running sweeps
 
 
@@ -246,12 +270,14 @@ def test_a_killed_worker_s_point_is_retried_and_every_point_ends_done(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_resumes(tmp_path):
+@pytest.mark.parametrize("where", [["--serial"], ["--workers", "1"]], ids=["serial", "dask"])
+def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_resumes(tmp_path, where):
     path = sweep_file(tmp_path, {"name": "stop", "axes": {"loads[0].force[0]": [0.0, -100.0, -120.0]}})
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pipeline.cli", "sweep", str(path), "-o", str(out), "--serial", "--no-report",
+    cmd = [sys.executable, "-m", "pipeline.cli", "sweep", str(path), "-o", str(out), *where, "--no-report",
            "--no-validate"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # its own process group, signalled as a whole: what Ctrl-C at a terminal does (the workers get it too)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     first = out / load_sweep(path).points[0].directory / "point.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
@@ -262,7 +288,7 @@ def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_res
             pass
         time.sleep(0.1)
     time.sleep(0.5)                                          # into the second point's solve
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
@@ -272,3 +298,11 @@ def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_res
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert f"ran {3 - done}, skipped {done}" in again.stdout
+
+
+def test_the_version_is_printed(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"gaitzmp {version('gaitzmp')}"

@@ -23,20 +23,19 @@ at the end (``validate.report.sweep_figure``).
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
+import signal
 import socket
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pipeline.app.sweepfile import Point, Sweep, point_key
-from pipeline.atomic import atomic_write_json, atomic_write_text
-from pipeline.body import STANDARD_GRAVITY
+from pipeline.app.sweeptable import summary_row, validation_row, write_tables
+from pipeline.atomic import atomic_write_json
 
 #: Statuses of a point that finished (a rerun skips it when its key is unchanged); ``lost`` (its worker died
 #: twice), ``running`` (the sweep was stopped while it ran) and ``interrupted`` are run again.
@@ -44,6 +43,12 @@ FINISHED = ("converged", "infeasible", "iteration_limit", "failed", "timeout", "
 NOT_RUN = "not run"
 #: How often the command looks at the running points [s] (progress and Ctrl-C).
 POLL_S = 0.2
+#: The local cluster's settings: a point whose worker dies is retried once (the scheduler counts the deaths
+#: of the workers running it); no statistical profiler in the workers (its stack sampling, every 10 ms, took
+#: the GIL from the solve: a point's optimization ran 1.6 x slower in a worker than in a plain process).
+LOCAL_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False,
+                        "distributed.worker.memory.monitor-interval": "1s",
+                        "distributed.admin.system-monitor.interval": "2s", "distributed.admin.tick.interval": "200ms"}
 
 
 @dataclass(frozen=True)
@@ -119,6 +124,7 @@ def run_point(task: PointTask) -> dict:
 def _run_point(task: PointTask) -> dict:
     from pipeline.app.run import optimize_to, report_directory, validate_directory
     from pipeline.errors import InputError
+    from pipeline.predict import IncompatibleStart
 
     d = Path(task.directory)
     d.mkdir(parents=True, exist_ok=True)
@@ -129,14 +135,11 @@ def _run_point(task: PointTask) -> dict:
     row["start"] = task.start_from
     solution = None
     try:
-        start = task.start
         try:
             prediction, summary = optimize_to(task.point.scenario, d, backend=task.options.backend,
-                                              max_iterations=task.options.max_iterations, start=start,
+                                              max_iterations=task.options.max_iterations, start=task.start,
                                               time_limit_s=task.options.point_timeout_s)
-        except ValueError as exc:                 # a neighbour of another layout: from the generic guess
-            if start is None or "start:" not in str(exc):
-                raise
+        except IncompatibleStart:                 # a neighbour of another layout: from the generic guess
             row["start"] = f"generic ({task.start_from}'s layout differs)"
             prediction, summary = optimize_to(task.point.scenario, d, backend=task.options.backend,
                                               max_iterations=task.options.max_iterations,
@@ -164,38 +167,6 @@ def _run_point(task: PointTask) -> dict:
 
 def _base_row(point: Point, directory: str) -> dict:
     return {**point.values, "index": point.index, "dir": directory, "status": NOT_RUN, "passed": False}
-
-
-def summary_row(summary: dict, scenario) -> dict:
-    """A point's figures from result.json's data: solve, stages, steps, peak torques, lean, ground forces."""
-    realism = summary.get("realism", {})
-    between = summary.get("between_samples", {})
-    torques = summary.get("peak_torque_Nm", {})
-    row = {"status": summary["status"], "converged": summary["converged"], "message": summary["message"],
-           "strategy": summary["strategy"]["name"], "iterations": summary["iterations"],
-           "solve_s": summary["wall_time_s"], "cost": summary["cost"], "max_violation": summary["max_violation"],
-           "total_time_s": summary["total_time_s"]}
-    row.update({f"stage_duration_s[{i}]": v for i, v in enumerate(summary["stage_durations_s"])})
-    row.update({f"step_length_m[{i}]": v for i, v in enumerate(summary["step_lengths_m"])})
-    row.update({f"peak_torque_Nm.{j}": v for j, v in torques.items()})
-    row["peak_torque_max_Nm"] = max(torques.values(), default=math.nan)
-    row["peak_torque_max_Nm_per_kg"] = row["peak_torque_max_Nm"] / scenario.mass
-    for name in ("trunk_lean_mean", "trunk_lean_max"):
-        row[f"{name}_deg"] = realism.get(name, {}).get("value")
-    bw = between.get("normal_force_min_bw")
-    row["normal_force_min_N"] = None if bw is None else bw * scenario.mass * STANDARD_GRAVITY
-    row["friction_used"] = between.get("friction_ratio_max")
-    row["ground_friction"] = scenario.friction
-    return row
-
-
-def validation_row(doc: dict) -> dict:
-    """validation.json's figures: every check's value and pass/fail, and the verdict."""
-    row = {"validation_passed": doc["passed"], "validation_failed": " ".join(doc["failed"])}
-    for name, check in doc["checks"].items():
-        row[f"validation.{name}"] = check["value"]
-        row[f"validation.{name}.passed"] = check["passed"]
-    return row
 
 
 # --------------------------------------------------------------------------------------------- the order
@@ -422,10 +393,16 @@ class _client:
         if scheduler or scheduler_file:
             self.client = Client(address=scheduler, scheduler_file=scheduler_file, timeout="30s")
             return self.client
-        # a point whose worker dies is retried once (the scheduler counts the deaths of its workers)
-        with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-            self.cluster = LocalCluster(n_workers=workers or local_workers(), threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+        # the worker processes start with SIGINT ignored (and keep it so: Python and asyncio install no handler of
+        # their own then), so that a Ctrl-C at the terminal reaches this process alone, which closes them
+        previous = _ignore_sigint()
+        try:
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                self.cluster = LocalCluster(n_workers=workers or local_workers(), threads_per_worker=1,
+                                            processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
         self.client = Client(self.cluster)
         return self.client
 
@@ -439,47 +416,18 @@ class _client:
                 self.cluster.close()
 
 
+def _ignore_sigint():
+    """Ignore SIGINT (in the main thread only); the previous handler, or None."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def local_workers() -> int:
     """Cores this process may run on (one worker each)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:
         return os.cpu_count() or 1
-
-
-# --------------------------------------------------------------------------------------------- the tables
-
-
-def columns(sweep: Sweep, rows: list[dict]) -> list[str]:
-    """The table's columns: the axes as written, where the point is, the verdict, then every figure."""
-    first = [*sweep.axes, "index", "dir", "start", "status", "passed"]
-    seen = dict.fromkeys(first)
-    for row in rows:
-        seen.update(dict.fromkeys(row))
-    return list(seen)
-
-
-def write_tables(sweep: Sweep, out: Path, rows: list[dict], options: SweepOptions) -> list[Path]:
-    """sweep.csv and sweep.json (strict JSON), written atomically; the paths."""
-    cols = columns(sweep, rows)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(cols)
-    for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in cols])
-    atomic_write_text(out / "sweep.csv", buf.getvalue())
-    atomic_write_json(out / "sweep.json", {
-        "name": sweep.name, "source": sweep.source, "base": sweep.base, "mode": sweep.mode, "axes": sweep.axes,
-        "shape": list(sweep.shape), "figure": sweep.figure, "options": asdict(options), "columns": cols,
-        "points": rows})
-    return [out / "sweep.csv", out / "sweep.json"]
-
-
-def _cell(value) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ""
-    if isinstance(value, (list, dict)):
-        return json.dumps(value)
-    return str(value)

@@ -1,0 +1,69 @@
+"""Sweep wall time: a 12-point push-force sweep serially and on the local Dask cluster (issue 14).
+
+Runs ``gaitzmp sweep`` as a user would (a fresh output directory each time,
+so nothing is resumed) and times the command from its start to its end,
+cluster start-up and shut-down included: once with ``--serial`` (the points
+one after the other in one process: the baseline) and once on the default
+``LocalCluster`` (one single-threaded worker per core).  Prints each run,
+the medians and the ratio serial / cluster, and whether every point
+converged and validated.  Run: ``python benchmarks/bench_sweep.py
+[--repeats N] [--points N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+
+def sweep_doc(points: int) -> dict:
+    """push-250 with the push force from 0 to -50 (points - 1) N in steps of 50 N."""
+    return {"name": "bench-push-force", "base": "push-250",
+            "axes": {"loads[0].force[0]": {"from": 0.0, "to": -50.0 * (points - 1), "step": -50.0}}}
+
+
+def run(path: Path, out: Path, extra: list[str]) -> tuple[float, list[dict], int]:
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", "sweep", str(path), "-o", str(out), "--quiet",
+                           *extra], capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    with open(out / "sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return wall, rows, proc.returncode
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each mode (the median is printed)")
+    parser.add_argument("--points", type=int, default=12)
+    parser.add_argument("--no-report", action="store_true", help="no figures per point")
+    args = parser.parse_args()
+    extra = ["--no-report"] if args.no_report else []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "sweep.yaml"
+        path.write_text(yaml.safe_dump(sweep_doc(args.points)))
+        times = {"serial": [], "cluster": []}
+        print(f"{'mode':<8} {'run':>3} {'wall s':>7} {'passed':>7}  statuses")
+        for k in range(args.repeats):
+            for mode, flags in (("serial", ["--serial"]), ("cluster", [])):
+                wall, rows, code = run(path, Path(tmp) / f"{mode}-{k}", flags + extra)
+                times[mode].append(wall)
+                passed = sum(r["passed"] == "True" for r in rows)
+                statuses = ", ".join(sorted({f"{r['dir']} {r['status']}" for r in rows if r["passed"] != "True"}))
+                print(f"{mode:<8} {k:3d} {wall:7.1f} {passed:4d}/{len(rows):<2}  {statuses or 'all passed'}"
+                      f" (exit {code})", flush=True)
+        serial, cluster = (statistics.median(times[m]) for m in ("serial", "cluster"))
+        print(f"median wall s: serial {serial:.1f}, cluster {cluster:.1f}; ratio {serial / cluster:.2f}x "
+              f"({args.points} points)")
+
+
+if __name__ == "__main__":
+    main()

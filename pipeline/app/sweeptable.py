@@ -1,0 +1,83 @@
+"""A sweep's tables: each point's row from its result.json and validation.json, and sweep.csv / sweep.json."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+from pipeline.atomic import atomic_write_json, atomic_write_text
+from pipeline.body import STANDARD_GRAVITY
+
+
+def summary_row(summary: dict, scenario) -> dict:
+    """A point's figures from result.json's data: solve, stages, steps, peak torques, lean, ground forces."""
+    realism = summary.get("realism", {})
+    between = summary.get("between_samples", {})
+    torques = summary.get("peak_torque_Nm", {})
+    row = {"status": summary["status"], "converged": summary["converged"], "message": summary["message"],
+           "strategy": summary["strategy"]["name"], "iterations": summary["iterations"],
+           "solve_s": summary["wall_time_s"], "cost": summary["cost"], "max_violation": summary["max_violation"],
+           "total_time_s": summary["total_time_s"]}
+    row.update({f"stage_duration_s[{i}]": v for i, v in enumerate(summary["stage_durations_s"])})
+    row.update({f"step_length_m[{i}]": v for i, v in enumerate(summary["step_lengths_m"])})
+    row.update({f"peak_torque_Nm.{j}": v for j, v in torques.items()})
+    row["peak_torque_max_Nm"] = max(torques.values(), default=math.nan)
+    row["peak_torque_max_Nm_per_kg"] = row["peak_torque_max_Nm"] / scenario.mass
+    for name in ("trunk_lean_mean", "trunk_lean_max"):
+        row[f"{name}_deg"] = realism.get(name, {}).get("value")
+    bw = between.get("normal_force_min_bw")
+    row["normal_force_min_N"] = None if bw is None else bw * scenario.mass * STANDARD_GRAVITY
+    row["friction_used"] = between.get("friction_ratio_max")
+    row["ground_friction"] = scenario.friction
+    return row
+
+
+def validation_row(doc: dict) -> dict:
+    """validation.json's figures: every check's value and pass/fail, and the verdict."""
+    row = {"validation_passed": doc["passed"], "validation_failed": " ".join(doc["failed"])}
+    for name, check in doc["checks"].items():
+        row[f"validation.{name}"] = check["value"]
+        row[f"validation.{name}.passed"] = check["passed"]
+    return row
+
+
+# --------------------------------------------------------------------------------------------- the tables
+
+
+def columns(sweep, rows: list[dict]) -> list[str]:
+    """The table's columns: the axes as written, where the point is, the verdict, then every figure."""
+    first = [*sweep.axes, "index", "dir", "start", "status", "passed"]
+    seen = dict.fromkeys(first)
+    for row in rows:
+        seen.update(dict.fromkeys(row))
+    return list(seen)
+
+
+def write_tables(sweep, out: Path, rows: list[dict], options) -> list[Path]:
+    """sweep.csv and sweep.json (strict JSON), written atomically; the paths."""
+    cols = columns(sweep, rows)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(cols)
+    for row in rows:
+        writer.writerow([_cell(row.get(c)) for c in cols])
+    atomic_write_text(out / "sweep.csv", buf.getvalue())
+    atomic_write_json(out / "sweep.json", {
+        "name": sweep.name, "source": sweep.source, "base": sweep.base, "mode": sweep.mode, "axes": sweep.axes,
+        "shape": list(sweep.shape), "figure": sweep.figure, "options": asdict(options), "columns": cols,
+        "points": rows})
+    return [out / "sweep.csv", out / "sweep.json"]
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ""
+    if isinstance(value, (list, dict)):
+        return json.dumps(value)
+    return str(value)
