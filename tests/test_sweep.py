@@ -294,7 +294,12 @@ def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_res
     assert "interrupted" in stderr and "Traceback" not in stderr
     rows = read_csv(out / "sweep.csv")
     assert rows[0]["status"] == "converged" and len(rows) == 3
-    done = sum(r["status"] == "converged" for r in rows)
+    # a point cancelled mid-run may still finish in its worker before the cluster closes: the rerun skips what
+    # point.json records as finished, whatever the table written at the interruption says
+    done = 0
+    for p in load_sweep(path).points:
+        record = out / p.directory / "point.json"
+        done += record.is_file() and json.loads(record.read_text()).get("status") == "converged"
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert f"ran {3 - done}, skipped {done}" in again.stdout
