@@ -61,8 +61,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pipeline.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    if args.max_iterations is not None and args.max_iterations < 1:
-        raise InputError("command line", "--max-iterations", f"expected a positive integer, got {args.max_iterations}")
+    _check_positive("--max-iterations", args.max_iterations)
     out = args.output or f"runs/{scenario.name}"
     verbose, quiet = args.verbose, args.quiet
 
@@ -187,15 +186,15 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from collections import Counter
+
     from pipeline.app.sweep import SweepOptions, run_sweep
     from pipeline.app.sweepfile import load_sweep
 
-    if args.max_iterations is not None and args.max_iterations < 1:
-        raise InputError("command line", "--max-iterations", f"expected a positive integer, got {args.max_iterations}")
+    _check_positive("--max-iterations", args.max_iterations)
     if args.point_timeout is not None and not args.point_timeout > 0:
         raise InputError("command line", "--point-timeout", f"expected seconds > 0, got {args.point_timeout:g}")
-    if args.workers is not None and args.workers < 1:
-        raise InputError("command line", "--workers", f"expected a positive integer, got {args.workers}")
+    _check_positive("--workers", args.workers)
     if args.serial and (args.scheduler or args.scheduler_file or args.workers):
         raise InputError("command line", "--serial", "runs in this process: give no --scheduler, --scheduler-file "
                          "or --workers with it")
@@ -212,7 +211,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"sweep {sweep.name} ({sweep.source}): {len(sweep.points)} points of {Path(sweep.base).stem}, "
               f"{sweep.mode} of {', '.join(sweep.axes)}; on {where}; into {out}", flush=True)
-    progress = None if args.quiet else _sweep_progress(len(sweep.points))
+    progress = None if args.quiet else _SweepProgress(len(sweep.points))
     try:
         outcome = run_sweep(sweep, out, options, scheduler=args.scheduler, scheduler_file=args.scheduler_file,
                             workers=args.workers, serial=args.serial, progress=progress)
@@ -221,9 +220,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             progress.close()
     figure = _sweep_figure(sweep, outcome)
     passed = sum(bool(r.get("passed")) for r in outcome.rows)
-    statuses = {}
-    for r in outcome.rows:
-        statuses[r.get("status")] = statuses.get(r.get("status"), 0) + 1
+    statuses = Counter(r.get("status") for r in outcome.rows)
     print(f"sweep {sweep.name}: {passed} of {len(outcome.rows)} points passed ("
           + ", ".join(f"{n} {s}" for s, n in statuses.items()) + f"); ran {outcome.ran}, skipped "
           f"{outcome.skipped} finished before; {outcome.wall_time_s:.1f} s; wrote {out / 'sweep.csv'}, "
@@ -254,7 +251,7 @@ def _sweep_figure(sweep, outcome) -> bool:
     return True
 
 
-class _sweep_progress:
+class _SweepProgress:
     """The sweep's progress: a bar on a terminal (tqdm), else one line per finished point."""
 
     def __init__(self, total: int) -> None:
@@ -308,6 +305,11 @@ def _print_violation_report(summary: dict, stream) -> None:
     for label, key in (("initial guess", "initial_violations_by_stage"), ("final iterate", "violations_by_stage")):
         print(f"{label}: largest violation per stage (beyond tolerance)", file=stream)
         print(violation_table(summary[key], names, summary["tolerances"], units), file=stream)
+
+
+def _check_positive(option: str, value: int | None) -> None:
+    if value is not None and value < 1:
+        raise InputError("command line", option, f"expected a positive integer, got {value}")
 
 
 def _check_range(option: str, value, bounds) -> None:

@@ -23,6 +23,7 @@ at the end (``validate.report.sweep_figure``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -134,16 +135,17 @@ def _run_point(task: PointTask) -> dict:
     row = _base_row(task.point, d.name)
     row["start"] = task.start_from
     solution = None
+    def optimize(start):
+        return optimize_to(task.point.scenario, d, backend=task.options.backend,
+                           max_iterations=task.options.max_iterations, start=start,
+                           time_limit_s=task.options.point_timeout_s)
+
     try:
         try:
-            prediction, summary = optimize_to(task.point.scenario, d, backend=task.options.backend,
-                                              max_iterations=task.options.max_iterations, start=task.start,
-                                              time_limit_s=task.options.point_timeout_s)
+            prediction, summary = optimize(task.start)
         except IncompatibleStart:                 # a neighbour of another layout: from the generic guess
             row["start"] = f"generic ({task.start_from}'s layout differs)"
-            prediction, summary = optimize_to(task.point.scenario, d, backend=task.options.backend,
-                                              max_iterations=task.options.max_iterations,
-                                              time_limit_s=task.options.point_timeout_s)
+            prediction, summary = optimize(None)
         row.update(summary_row(summary, task.point.scenario))
         if summary["converged"]:
             ctrl, durations = prediction.problem.layout.split(prediction.result.x)
@@ -376,44 +378,39 @@ def _lost_row(point: Point, message: str, status: str = "lost") -> dict:
     return {**_base_row(point, point.directory), "status": status, "error": " ".join(message.split())}
 
 
-class _client:
-    """A Dask client on an existing scheduler, or on a LocalCluster started here and closed on exit."""
+@contextlib.contextmanager
+def _client(scheduler, scheduler_file, workers):
+    """A Dask client on an existing scheduler, or on a LocalCluster started here; both closed on exit.
 
-    def __init__(self, scheduler, scheduler_file, workers) -> None:
-        self.args = (scheduler, scheduler_file, workers)
-        self.cluster = self.client = None
+    The local cluster has ``workers`` single-threaded worker processes [Dask's
+    count of the cores this process may use, ``dask.system.CPU_COUNT``].
+    """
+    import logging
 
-    def __enter__(self):
-        import logging
+    import dask
+    from distributed import Client, LocalCluster
 
-        import dask
-        from distributed import Client, LocalCluster
-
-        scheduler, scheduler_file, workers = self.args
-        if scheduler or scheduler_file:
-            self.client = Client(address=scheduler, scheduler_file=scheduler_file, timeout="30s")
-            return self.client
+    cluster = None
+    if not (scheduler or scheduler_file):
         # the worker processes start with SIGINT ignored (and keep it so: Python and asyncio install no handler of
         # their own then), so that a Ctrl-C at the terminal reaches this process alone, which closes them
         previous = _ignore_sigint()
         try:
             with dask.config.set(LOCAL_CLUSTER_CONFIG):
-                self.cluster = LocalCluster(n_workers=workers or local_workers(), threads_per_worker=1,
-                                            processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        self.client = Client(self.cluster)
-        return self.client
-
-    def __exit__(self, *exc) -> None:
-        import contextlib
-
-        with contextlib.suppress(Exception):
-            self.client.close()
-        if self.cluster is not None:
-            with contextlib.suppress(Exception):
-                self.cluster.close()
+    client = Client(cluster) if cluster is not None else Client(address=scheduler, scheduler_file=scheduler_file,
+                                                                 timeout="30s")
+    try:
+        yield client
+    finally:
+        for closable in (client, cluster):
+            if closable is not None:
+                with contextlib.suppress(Exception):
+                    closable.close()
 
 
 def _ignore_sigint():
@@ -423,11 +420,3 @@ def _ignore_sigint():
     if threading.current_thread() is not threading.main_thread():
         return None
     return signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def local_workers() -> int:
-    """Cores this process may run on (one worker each)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
