@@ -175,6 +175,7 @@ def test_a_sweep_on_a_two_worker_cluster_writes_points_tables_and_figure_and_res
         assert row["status"] == result["status"] and int(row["iterations"]) == result["iterations"]
         assert float(row["cost"]) == result["cost"] and float(row["solve_s"]) == result["wall_time_s"]
         assert row["loads[0].force[0]"] == repr(result["scenario"]["loads"][0]["force"][0])
+        assert float(row["peak_torque_Nm_per_kg.hip"]) == result["realism"]["peak_torque_hip"]["value"]
         for name in ("trajectory.csv", "solution.npz", "model.xml", "point.json", "frames.png"):
             assert (d / name).is_file(), name
     assert [r["passed"] for r in rows] == ["True", "True", "True", "False"]           # the impossible one alone

@@ -260,11 +260,8 @@ def run_sweep(sweep: Sweep, out, options: SweepOptions = SweepOptions(), *, sche
     rows = {p.index: _base_row(p, p.directory) for p in sweep.points}
     kept = previous_rows(sweep, out, options)
     rows.update(kept)
-    solved = {}                                   # index -> converged Point, for warm starts
+    solved = {i: sweep.points[i] for i, row in kept.items() if row.get("converged")}   # for warm starts
     solutions = {}                                # index -> (ctrl, durations), loaded when needed
-    for i in kept:
-        if kept[i].get("converged"):
-            solved[i] = sweep.points[i]
     todo = [p for p in sweep.points if p.index not in kept]
     queue = _Queue(todo, options.warm_start == "neighbour")
     state = {"total": len(sweep.points), "done": len(kept), "running": 0,
@@ -279,8 +276,11 @@ def run_sweep(sweep: Sweep, out, options: SweepOptions = SweepOptions(), *, sche
     def task_for(point: Point, source: Point | None) -> PointTask:
         start, start_from = None, "generic"
         if source is not None:
-            start, start_from = _solution(out, sweep.points[source.index], solutions), source.directory
+            start, start_from = _solution(out, source, solutions), source.directory
         return PointTask(point, str(out / point.directory), keys[point.index], options, start, start_from)
+
+    def ordered() -> list[dict]:
+        return [rows[p.index] for p in sweep.points]
 
     def finished(point: Point, result: dict) -> None:
         row = result["row"]
@@ -291,21 +291,21 @@ def run_sweep(sweep: Sweep, out, options: SweepOptions = SweepOptions(), *, sche
         state["done"] += 1
         state["failed"] += not row.get("passed")
         outcome.ran += 1
-        write_tables(sweep, out, [rows[p.index] for p in sweep.points], options)
+        write_tables(sweep, out, ordered(), options)
         report(row)
 
-    write_tables(sweep, out, [rows[p.index] for p in sweep.points], options)
+    write_tables(sweep, out, ordered(), options)
     report()
     try:
         if not len(queue):
             pass                                  # every point finished before: no cluster to start
         elif serial:
-            _serial(queue, task_for, finished, solved, sweep, state, report)
+            _serial(queue, task_for, finished, solved, state, report)
         else:
-            _on_dask(queue, task_for, finished, solved, sweep, state, report, scheduler, scheduler_file, workers)
+            _on_dask(queue, task_for, finished, solved, state, report, scheduler, scheduler_file, workers)
     except KeyboardInterrupt:
         outcome.interrupted = True
-    outcome.rows = [rows[p.index] for p in sweep.points]
+    outcome.rows = ordered()
     outcome.files = write_tables(sweep, out, outcome.rows, options)
     outcome.wall_time_s = time.perf_counter() - begin
     return outcome
@@ -321,7 +321,7 @@ def _solution(out: Path, point: Point, solutions: dict):
     return solutions[point.index]
 
 
-def _serial(queue, task_for, finished, solved, sweep, state, report) -> None:
+def _serial(queue, task_for, finished, solved, state, report) -> None:
     done: list[Point] = []
     while len(queue):
         point, source = queue.take(solved, [], done)
@@ -335,7 +335,7 @@ def _serial(queue, task_for, finished, solved, sweep, state, report) -> None:
         done.append(point)
 
 
-def _on_dask(queue, task_for, finished, solved, sweep, state, report, scheduler, scheduler_file, workers) -> None:
+def _on_dask(queue, task_for, finished, solved, state, report, scheduler, scheduler_file, workers) -> None:
     """Keep as many points in flight as the cluster has threads, until none is left."""
     from distributed import KilledWorker
 
@@ -367,8 +367,6 @@ def _on_dask(queue, task_for, finished, solved, sweep, state, report, scheduler,
                         result = {"row": _lost_row(point, f"{type(exc).__name__}: {exc}", "error")}
                     finished(point, result)
                     done.append(point)
-                state["running"] = len(running)
-                report()
         finally:
             if running:
                 client.cancel(list(running))

@@ -90,7 +90,9 @@ def load_sweep(path) -> Sweep:
     base_doc = read_yaml(base_file)
     parse_scenario(base_doc, str(base_file))          # the base on its own first: its errors are its own
     mode = r.string(top.get("mode", "grid"), "mode", list(MODES))
-    axes_doc = r.mapping(top["axes"], "axes", set(top["axes"]) if isinstance(top["axes"], dict) else set())
+    axes_doc = top["axes"]
+    if not isinstance(axes_doc, dict):
+        raise r.fail("axes", f"expected a mapping, got {describe(axes_doc)}")
     if not axes_doc:
         raise r.fail("axes", "expected at least one axis (a scenario field -> its values)")
     axes = {}

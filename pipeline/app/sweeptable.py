@@ -27,6 +27,11 @@ def summary_row(summary: dict, scenario) -> dict:
     row.update({f"peak_torque_Nm.{j}": v for j, v in torques.items()})
     row["peak_torque_max_Nm"] = max(torques.values(), default=math.nan)
     row["peak_torque_max_Nm_per_kg"] = row["peak_torque_max_Nm"] / scenario.mass
+    for name, figure in realism.items():          # per joint, left and right merged (pipeline.realism)
+        if name.startswith("peak_torque_"):
+            joint = name.removeprefix("peak_torque_")
+            row[f"peak_torque_Nm_per_kg.{joint}"] = figure["value"]
+            row[f"strength_fraction.{joint}"] = figure.get("strength_fraction")
     for name in ("trunk_lean_mean", "trunk_lean_max"):
         row[f"{name}_deg"] = realism.get(name, {}).get("value")
     bw = between.get("normal_force_min_bw")

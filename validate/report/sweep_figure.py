@@ -1,7 +1,7 @@
 """The figure of a sweep (``DIR/sweep.png``): how joint loads, lean, friction and the replay vary along the axes.
 
 1-D (one axis, or zip): four panels against the first axis — peak torque per
-joint (left and right side merged: the larger), trunk lean (mean and max),
+joint per kg of body mass (left and right merged, as in ``pipeline.realism``), trunk lean (mean and max),
 the friction the plan uses and the replay needs against the ground's, and the
 CoP–ZMP error of the replay; every point that did not pass is marked by a red
 band and its status (a point that did not converge has no figures drawn:
@@ -47,13 +47,10 @@ def _verdict(row: dict) -> str:
 
 
 def _joint_peaks(rows: list[dict]) -> dict[str, np.ndarray]:
-    """Peak torque per joint kind [N m]: the larger of its left and right joints."""
-    names = sorted({k.split(".", 1)[1] for r in rows for k in r if k.startswith("peak_torque_Nm.")})
-    kinds: dict[str, list[str]] = {}
-    for n in names:
-        kinds.setdefault(n[2:] if n[:2] in ("r_", "l_") else n, []).append(n)
-    return {kind: np.fmax.reduce([_column(rows, f"peak_torque_Nm.{n}") for n in group])
-            for kind, group in kinds.items()}
+    """Peak torque per joint [N m/kg], left and right merged: the rows' ``peak_torque_Nm_per_kg.<joint>``."""
+    prefix = "peak_torque_Nm_per_kg."
+    joints = dict.fromkeys(k.removeprefix(prefix) for r in rows for k in r if k.startswith(prefix))
+    return {joint: _column(rows, prefix + joint) for joint in joints}
 
 
 def draw_sweep(sweep: dict, rows: list[dict], path) -> Path:
@@ -78,7 +75,7 @@ def _lines(sweep: dict, rows: list[dict], axis: str | None, path: Path) -> None:
     fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
     for kind, peak in _joint_peaks(shown).items():
         axes[0].plot(x, peak, "o-", label=kind)
-    axes[0].set_ylabel("peak joint torque [N m]")
+    axes[0].set_ylabel("peak joint torque [N m/kg]")
     axes[0].legend(ncol=3, fontsize=8)
     axes[1].plot(x, _column(shown, "trunk_lean_mean_deg"), "o-", label="mean")
     axes[1].plot(x, _column(shown, "trunk_lean_max_deg"), "s--", label="max")
