@@ -45,12 +45,12 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from pipeline.scenario import builtin_names, load_scenario
+    from pipeline.scenario import builtin_names, describe_loads, load_scenario
 
     print(f"{'name':<12} {'loads':<34} {'slope':>6} {'stages':>6} {'total s':>8}")
     for name in builtin_names():
         sc = load_scenario(name)
-        loads = ", ".join(f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N" for ld in sc.loads) or "none"
+        loads = describe_loads(sc.loads)
         total = "free" if sc.total_time is None else f"{sc.total_time:g}"
         print(f"{name:<12} {loads:<34} {sc.slope:6.2f} {len(sc.pattern):6d} {total:>8}")
     return EXIT_OK

@@ -13,6 +13,7 @@ import numpy as np
 
 from pipeline.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
 from pipeline.stepping import FOOT_OF, footsteps
+from pipeline.zmp import object_effects
 
 
 def versions() -> dict[str, str]:
@@ -249,6 +250,7 @@ def write_results(prediction, out_dir) -> dict:
         "total_time_s": float(durations.sum()),
         "step_lengths_m": step_lengths(problem, ev),
         "peak_torque_Nm": peak_torques(problem.body, tau),
+        "objects": object_effects(problem.zmp_model, ev.q, ev.qd, ev.qdd, problem.samples.weight * ev.dt),
         "samples_per_stage_used": int(problem.samples.per_stage),
         "between_samples": between_samples(problem, ev),
         "diagnosis": causes,
@@ -261,7 +263,7 @@ def write_results(prediction, out_dir) -> dict:
         "gradient_checks": [{"name": c.name, "rel_error": c.rel_error, "passed": c.passed}
                             for c in prediction.gradient_checks],
         "units": {"cost": "m^2 s (weighted sum)", **problem.units(), "bounds": "rad or m",
-                  "peak_torque_Nm": "N m"},
+                  "peak_torque_Nm": "N m", "objects": "kg, N, m (see pipeline.zmp.object_effects)"},
         "tolerances": problem.tolerances(),
         "versions": versions(),
     }

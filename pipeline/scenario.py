@@ -8,6 +8,7 @@ optional; defaults in brackets)::
     ground: {slope: 0.0, friction: 1.0}                     # rad, Coulomb [0, 1]
     loads:                                                  # [none]
       - {point: shoulder, force: [-250.0, 0.0], moment: 0.0}   # N, N m, ground frame
+      - {name: box, points: [r_hand, l_hand], mass: 25.5}    # a carried object [kg], see below
     stepping:
       pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
       duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9]}    # s
@@ -22,12 +23,18 @@ optional; defaults in brackets)::
     validation: {cop_zmp_rms_m: 0.02}                       # thresholds of gaitzmp validate
 
 ``boundary_states`` says what the task is at each end: ``free`` (the paper's:
-only the ``boundary`` points are fixed), ``rest`` (zero velocity: stand, then
+only the ``boundary`` points are fixed), ``rest`` (zero velocity and acceleration: stand, then
 walk; walk, then stand) or, as a pair, ``steady`` (a periodic gait: the end
 state is the start state advanced by the stride; the mirrored one, left and
 right swapped, when the pattern ends in the mirror of its first stage). Absent,
 it is ``steady`` where the pattern allows it (its last stage is its first or
 that stage's mirror) and ``free`` where it does not.
+
+A load gives either ``force`` (and ``moment``), constant, at one ``point``, or
+``mass``: a carried object held at ``point`` or by ``points`` (its mass shared
+equally between them), whose weight and inertial force follow the holding
+points' motion (``pipeline.zmp``).  ``name`` (an object's, default
+``object<i>``, ``i`` the load's index) names its bodies in the MJCF.
 """
 
 from __future__ import annotations
@@ -103,6 +110,20 @@ class Scenario:
         return load_body(self.body_model, self.mass, self.height)
 
 
+def describe_loads(loads) -> str:
+    """One line for people: forces as ``shoulder -250,+0 N``, objects as ``box 25.5 kg at r_hand+l_hand``."""
+    parts, objects = [], {}
+    for ld in loads:
+        if ld.mass:
+            objects.setdefault(ld.object, []).append(ld)
+        else:
+            parts.append(f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N"
+                         + (f" {ld.moment:+g} N m" if ld.moment else ""))
+    parts += [f"{name} {sum(ld.mass for ld in shares):g} kg at {'+'.join(ld.point for ld in shares)}"
+              for name, shares in objects.items()]
+    return ", ".join(parts) or "none"
+
+
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios (``models/scenarios/*.yaml``)."""
     folder = resources.files("models").joinpath("scenarios")
@@ -148,8 +169,13 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     slope = r.number(ground.get("slope", 0.0), "ground.slope", -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
     friction = r.number(ground.get("friction", 1.0), "ground.friction", 0.0, 10.0, low_open=True)
 
-    loads = tuple(_parse_load(r, item, f"loads[{i}]", body)
-                  for i, item in enumerate(r.sequence(top.get("loads", []) or [], "loads")))
+    loads: list[AppliedLoad] = []
+    for i, item in enumerate(r.sequence(top.get("loads", []) or [], "loads")):
+        shares = _parse_load(r, item, i, body)
+        if shares[0].object and any(ld.object == shares[0].object for ld in loads):
+            raise r.fail(f"loads[{i}].name", f"expected a name no other object has, got {shares[0].object}")
+        loads.extend(shares)
+    loads = tuple(loads)
     pattern, bounds, total = _parse_stepping(r, top["stepping"])
     boundary = tuple(_parse_boundary(r, item, f"boundary[{i}]", body)
                      for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
@@ -220,12 +246,37 @@ def _parse_formulation(r: Reader, doc: object) -> dict:
     return out
 
 
-def _parse_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
-    d = r.mapping(item, f, {"point", "force", "moment"}, {"point"})
-    point = r.string(d["point"], f"{f}.point", list(body.point_names))
-    force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
-    moment = r.number(d.get("moment", 0.0), f"{f}.moment")
-    return AppliedLoad(point=point, force=force, moment=moment)
+def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoad, ...]:
+    """A force load (one AppliedLoad) or a carried object (one share per holding point)."""
+    f = f"loads[{i}]"
+    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name"})
+    if ("point" in d) == ("points" in d):
+        raise r.fail(f, "expected point (one named point) or points (an object held by several), not "
+                     + ("both" if "point" in d else "neither"))
+    if "mass" not in d:
+        for key in ("points", "name"):
+            if key in d:
+                raise r.fail(f"{f}.{key}", "only a carried object (a load with a mass) takes it; "
+                             "a force acts at one point")
+        point = r.string(d["point"], f"{f}.point", list(body.point_names))
+        force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
+        moment = r.number(d.get("moment", 0.0), f"{f}.moment")
+        return (AppliedLoad(point=point, force=force, moment=moment),)
+    for key in ("force", "moment"):
+        if key in d:
+            raise r.fail(f"{f}.{key}", "expected mass or force, not both (an object's weight follows from "
+                         "its mass)")
+    mass = r.number(d["mass"], f"{f}.mass", 0.0, MASS_RANGE_KG[1], low_open=True)
+    if "points" in d:
+        items = r.sequence(d["points"], f"{f}.points", min_length=1)
+        points = tuple(r.string(p, f"{f}.points[{k}]", list(body.point_names)) for k, p in enumerate(items))
+        if len(set(points)) < len(points):
+            raise r.fail(f"{f}.points", f"expected distinct points, got {list(points)}")
+    else:
+        points = (r.string(d["point"], f"{f}.point", list(body.point_names)),)
+    name = check_name(r, d["name"], f"{f}.name") if "name" in d else f"object{i}"
+    return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name)
+                 for p in points)
 
 
 def _parse_stepping(r: Reader, doc: object):
@@ -288,7 +339,8 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
     keys = {f for f in Scenario.__dataclass_fields__}
     # boundary_states: result files written before it existed had free ends
     doc = r.mapping(d, "scenario", keys, keys - {"source", "validation", "boundary_states"})
-    loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"])
+    loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"],
+                              mass=float(ld.get("mass", 0.0)), object=ld.get("object", ""))
                   for ld in r.sequence(doc["loads"], "scenario.loads"))
     boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
     return Scenario(name=doc["name"], source=source, body_model=doc["body_model"], mass=float(doc["mass"]),

@@ -7,7 +7,9 @@ For point masses the generalized forces follow from virtual work,
 with ``J_i = d p_i / d q`` the point Jacobians, ``g`` gravity in the ground
 frame, ``phi_B`` / ``mu_B`` the applied forces / moments (a moment acts on the
 segment that owns its point, whose absolute angle is ``phi_s = A_s q``) and
-``F_c`` the ground's forces on the contact points.  The total ground reaction
+``F_c`` the ground's forces on the contact points.  The sum over ``i`` runs over
+the ZMP model's point masses (``ZMPModel.mass_points``): the segments and any
+carried object, whose share ``m_o (a_o - g)`` acts at the point holding it.  The total ground reaction
 ``(F_t, F_n)`` of Eq. 6-7 is split between the stage's trailing and leading
 points in proportion to where the ZMP lies between them (the same rule as the
 MuJoCo replay's feed-forward).  The rows of the ten actuated joints are the
@@ -32,7 +34,8 @@ class JointTorques:
 
     With derivatives, ``dtorque`` maps ``"q"``, ``"qd"``, ``"qdd"`` to ``d torque / d state``, each
     (n, 13, 13) [N or N m per unit of the state: N for the pelvis rows]; empty without.  With
-    derivatives ``share`` is the unclipped ratio (it leaves [0, 1] when the ZMP is outside the support).
+    derivatives ``share`` is the smooth share (``smooth_share``: it leaves [0, 1], by at most
+    ``SHARE_SATURATION``, when the ZMP is outside the support).
     """
 
     torque: np.ndarray
@@ -48,19 +51,50 @@ class JointTorques:
 MIN_GAP_M = 1e-9
 
 
+#: The optimizer's share saturates this far outside [0, 1] (``leading_share`` with ``clip=False``).
+SHARE_SATURATION = 0.5
+
+
 def leading_share(x_zmp, x_trailing, x_leading, clip: bool = True) -> np.ndarray:
     """Fraction of the ground force on the leading point: where the ZMP lies between the points.
 
     Clipped to [0, 1] by default (the replay's rule); ``clip=False`` gives the
-    smooth ratio the optimizer differentiates (the two agree wherever the ZMP
-    is inside the support, which the constraints enforce: at a stage change the
-    ZMP sits exactly on a point, where the clipped share has a kink).
+    smooth form the optimizer differentiates, ``smooth_share`` (the two agree
+    wherever the ZMP is inside the support, which the constraints enforce: at a
+    stage change the ZMP sits exactly on a point, where the clipped share has a kink).
     """
+    return _share(x_zmp, x_trailing, x_leading, clip)[0]
+
+
+def smooth_share(ratio) -> tuple[np.ndarray, np.ndarray]:
+    """The optimizer's share of a ratio ``r`` and its slope ``ds/dr``: ``r`` on [0, 1], beyond it saturating,
+
+        s = w tanh(r / w)              (r < 0),       s = 1 + w tanh((r - 1) / w)     (r > 1),
+
+    ``w = SHARE_SATURATION``: continuous with its slope (C1), and bounded to [-w, 1 + w].  An iterate whose
+    ZMP lies far outside the support (a kinematic first guess) with its two points close together would
+    otherwise share the ground force as +-50 times itself between them, and its torques (the effort cost)
+    with it: a 25 kg object's first full iterate had an effort of 1100 instead of 3.
+    """
+    r = np.asarray(ratio, float)
+    w = SHARE_SATURATION
+    over = np.where(r > 1.0, r - 1.0, np.where(r < 0.0, r, 0.0))
+    th = np.tanh(over / w)
+    share = np.where(over != 0.0, np.where(r > 1.0, 1.0, 0.0) + w * th, r)
+    return share, np.where(over != 0.0, 1.0 - th * th, 1.0)
+
+
+def _share(x_zmp, x_trailing, x_leading, clip: bool):
+    """(share, ratio, d share / d ratio, apart) of ``leading_share``."""
     x_zmp, xa, xb = (np.asarray(v, float) for v in (x_zmp, x_trailing, x_leading))
     gap = xb - xa
     apart = np.abs(gap) > MIN_GAP_M
     ratio = (x_zmp - xa) / np.where(apart, gap, 1.0)
-    return np.where(apart, np.clip(ratio, 0.0, 1.0) if clip else ratio, 0.5)
+    if clip:
+        share, slope = np.clip(ratio, 0.0, 1.0), ((ratio >= 0.0) & (ratio <= 1.0)).astype(float)
+    else:
+        share, slope = smooth_share(ratio)
+    return np.where(apart, share, 0.5), np.where(apart, ratio, 0.5), np.where(apart, slope, 0.0), apart
 
 
 def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, leading,
@@ -69,7 +103,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
 
     ``trailing``, ``leading`` (n,) name each sample's two contact points (body point names).  ``data``:
     the kinematics of every point at these samples, with derivatives, when already computed.  With
-    ``derivatives``, the share is the unclipped ratio (``leading_share``) and ``dtorque`` holds
+    ``derivatives``, the share is the smooth one (``smooth_share``) and ``dtorque`` holds
     ``d Q / d (q, qd, qdd)``:
 
         dQ/dq = A^T diag(sum_k -u_ks . f_k) A + sum_k J_k^T df_k/dq,
@@ -81,8 +115,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
     n = len(q)
     data = data if data is not None else kin.evaluate(q, qd, qdd, derivatives=True)
-    masses = kin.mass_index
-    m = kin.masses
+    masses, m = zmp_model.mass_points, zmp_model.mass_values
     force = np.zeros(data.pos.shape)                                              # f_k (n, K, 2)
     force[:, masses] = m[None, :, None] * (data.acc[:, masses] - zmp_model.gravity[None, None, :])
     for load in zmp_model.loads:
@@ -92,7 +125,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     ia = np.array([kin.index[p] for p in trailing])
     ib = np.array([kin.index[p] for p in leading])
     rows = np.arange(n)
-    share = leading_share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
+    share, ratio, slope, _ = _share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
     np.add.at(force, (rows, ia), -(1.0 - share)[:, None] * ground)
     np.add.at(force, (rows, ib), -share[:, None] * ground)
     jac = data.jac.reshape(n, -1, data.jac.shape[-1])                            # (n, 2K, 13)
@@ -101,7 +134,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
         Q -= load.moment * kin.A[_owner_segment(body, load.point)][None, :]
     if not derivatives:
         return JointTorques(Q, share)
-    dforce = _force_derivatives(kin, data, zmp, ground, share, rows, ia, ib)
+    dforce = _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, ia, ib)
     ux, uy = data.chain if data.chain is not None else kin.chain_vectors(q)
     curv = -(np.einsum("nks,nk->ns", ux, force[..., 0]) + np.einsum("nks,nk->ns", uy, force[..., 1]))
     jt = jac.transpose(0, 2, 1)
@@ -110,10 +143,10 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     return JointTorques(Q, share, dQ)
 
 
-def _force_derivatives(kin, data, zmp, ground, share, rows, ia, ib) -> dict:
+def _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, ia, ib) -> dict:
     """``d f_k / d (q, qd, qdd)`` (n, K, 2, 13) of the point forces of ``joint_torques``."""
-    m = kin.masses[None, :, None, None]
-    masses = kin.mass_index
+    m = zmp_model.mass_values[None, :, None, None]
+    masses = zmp_model.mass_points
     gap = data.pos[rows, ib, 0] - data.pos[rows, ia, 0]
     apart = np.abs(gap) > MIN_GAP_M
     inv_gap = np.where(apart, 1.0 / np.where(apart, gap, 1.0), 0.0)[:, None]
@@ -123,10 +156,11 @@ def _force_derivatives(kin, data, zmp, ground, share, rows, ia, ib) -> dict:
                                 ("qdd", data.jac, zmp.dtangential["qdd"], zmp.dnormal["qdd"])):
         d = np.zeros(data.jac.shape)
         d[:, masses] = m * dacc[:, masses]
-        dshare = zmp.dx[w] * inv_gap                                              # (n, 13)
+        dshare = zmp.dx[w] * inv_gap                                              # d ratio (n, 13)
         if w == "q":
             ja, jb = data.jac[rows, ia, 0], data.jac[rows, ib, 0]
-            dshare = dshare - (ja + share[:, None] * (jb - ja)) * inv_gap
+            dshare = dshare - (ja + ratio[:, None] * (jb - ja)) * inv_gap
+        dshare = dshare * slope[:, None]                                          # d share
         dground = np.stack([dtan, dnor], axis=1)                                  # (n, 2, 13)
         dshare_g = ground[:, :, None] * dshare[:, None, :]                        # G ds (n, 2, 13)
         np.add.at(d, (rows, ia), dshare_g - (1.0 - share)[:, None, None] * dground)

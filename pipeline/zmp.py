@@ -9,6 +9,18 @@ forces ``phi_B`` at points ``B`` and moments ``mu_B``, the ground must supply
              - sum_B (x_B phi_By - y_B phi_Bx) - sum_B mu_B] / F_n  (Eq. 6)
 
 All quantities are in the ground frame (x along the ground, y its normal).
+
+A carried object (a load with a ``mass`` m_o, issue 15) is one more point mass
+in the sums over ``i``, at the point that holds it: its weight ``m_o g`` and its
+d'Alembert inertial force ``-m_o a_o`` (``a_o`` the holding point's planned
+acceleration) enter F_t, F_n and x_ZMP exactly as the body's own masses do.  For
+the same motion, against a constant force ``phi = m_o g`` at the point,
+
+    x_ZMP(object) - x_ZMP(force) = -[(x_o - x_f) f_Iy - y_o f_Ix] / F_n(object),
+
+``f_I = -m_o a_o`` and ``x_f`` the force model's ZMP: the moment of the inertial
+force about that ZMP divided by the total normal reaction (zero with the hands
+at rest).
 """
 
 from __future__ import annotations
@@ -28,15 +40,23 @@ def gravity_vector(slope: float, g: float = STANDARD_GRAVITY) -> np.ndarray:
 
 @dataclass(frozen=True)
 class AppliedLoad:
-    """A constant force [N] (ground frame) and moment [N m] applied at a named point."""
+    """A constant force [N] (ground frame) and moment [N m] applied at a named point, or a carried mass.
+
+    With ``mass`` > 0 [kg] the load is (a share of) the carried object ``object``: a point mass at
+    ``point`` (force and moment zero), whose weight and inertial force follow the point's motion.  An
+    object held by several points is one such load per point, its mass shared equally.
+    """
 
     point: str
     force: tuple[float, float]
     moment: float = 0.0
+    mass: float = 0.0
+    object: str = ""
 
     def scaled(self, factor: float) -> AppliedLoad:
-        """The same load with its force and moment multiplied by ``factor``."""
-        return AppliedLoad(self.point, (factor * self.force[0], factor * self.force[1]), factor * self.moment)
+        """The same load with its force, moment and mass multiplied by ``factor``."""
+        return AppliedLoad(self.point, (factor * self.force[0], factor * self.force[1]), factor * self.moment,
+                           factor * self.mass, self.object)
 
 
 @dataclass(frozen=True)
@@ -84,15 +104,26 @@ class ZMPModel:
         self.load_index = np.array([kinematics.index[ld.point] for ld in self.loads], dtype=int)
         self.load_force = np.array([ld.force for ld in self.loads], float).reshape(-1, 2)
         self.load_moment = float(sum(ld.moment for ld in self.loads))
+        held: dict[int, float] = {}                  # point index -> carried mass there (shares on one point add)
+        for ld in self.loads:
+            if ld.mass != 0.0:
+                k = kinematics.index[ld.point]
+                held[k] = held.get(k, 0.0) + ld.mass
+        #: point masses, each point once: the body's segment masses, then the carried objects' at their points
+        self.mass_points = np.concatenate([kinematics.mass_index, np.array(list(held), dtype=int)])
+        self.mass_values = np.concatenate([kinematics.masses, list(held.values())])
+        #: total mass of the carried objects [kg]
+        self.object_mass = float(sum(held.values()))
         #: points needed: the masses, then the load points
-        self.points = np.concatenate([kinematics.mass_index, self.load_index])
+        self.points = np.concatenate([self.mass_points, self.load_index])
 
     def static_reaction(self, mass: float) -> np.ndarray:
         """Ground reaction (F_t, F_n) [N] of the body at rest under gravity and the loads.
 
-        The ``xdd = ydd = 0`` case of ``F_t``, ``F_n`` above; ``mass`` [kg] is the body's total.
+        The ``xdd = ydd = 0`` case of ``F_t``, ``F_n`` above; ``mass`` [kg] is the body's total (the carried
+        objects' masses are added here).
         """
-        return -mass * self.gravity - self.load_force.sum(axis=0)
+        return -(mass + self.object_mass) * self.gravity - self.load_force.sum(axis=0)
 
     def evaluate(self, q, qd, qdd, derivatives: bool = False) -> ZMPData:
         """ZMP and ground reaction at samples (q, qd, qdd), each shape (n, 13)."""
@@ -101,8 +132,8 @@ class ZMPModel:
 
     def from_kinematics(self, data: KinematicsData) -> ZMPData:
         """Same as ``evaluate`` from kinematics computed for ``self.points``."""
-        nm = len(self.kin.mass_index)
-        m = self.kin.masses
+        nm = len(self.mass_points)
+        m = self.mass_values
         gx, gy = self.gravity
         F = self.load_force                                    # (L, 2)
         x, y = data.pos[:, :nm, 0], data.pos[:, :nm, 1]        # (n, M)
@@ -135,3 +166,43 @@ class ZMPModel:
               "qd": (dnum_qd - zc * dnormal["qd"]) * inv,
               "qdd": (dnum_qdd - zc * dnormal["qdd"]) * inv}
         return ZMPData(zmp, normal, tangential, dx, dnormal, dtangential)
+
+
+def weights_of(loads, gravity) -> tuple[AppliedLoad, ...]:
+    """The loads with every carried object replaced by its weight, a constant force ``m_o g`` at each holding
+    point: the force model of a carried object (what it was before issue 15), without its inertia."""
+    g = np.asarray(gravity, float)
+    return tuple(AppliedLoad(ld.point, (float(ld.mass * g[0]), float(ld.mass * g[1])), 0.0) if ld.mass else ld
+                 for ld in loads)
+
+
+def object_effects(model: ZMPModel, q, qd, qdd, weights=None) -> list[dict]:
+    """The inertial part of each carried object's effect at samples (q, qd, qdd), each (n, 13).
+
+    Per object: its mass [kg], points, weight [N], the inertial force ``f_I = -sum m_s a_s`` over its shares
+    (peak and RMS of its magnitude [N] over the samples, or the sample ``weights``), and the ZMP shift it
+    causes, ``x_ZMP(object) - x_ZMP(weight only)`` [m] (peak |.| and RMS; module docstring).
+    """
+    objects: dict[str, list[AppliedLoad]] = {}
+    for ld in model.loads:
+        if ld.mass:
+            objects.setdefault(ld.object, []).append(ld)
+    if not objects:
+        return []
+    q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
+    w = np.ones(len(q)) if weights is None else np.asarray(weights, float)
+    w = w / w.sum()
+    shift = model.evaluate(q, qd, qdd).x - ZMPModel(model.kin, model.gravity,
+                                                    weights_of(model.loads, model.gravity)).evaluate(q, qd, qdd).x
+    acc = model.kin.evaluate(q, qd, qdd).acc
+    out = []
+    for name, shares in objects.items():
+        f = -sum(ld.mass * acc[:, model.kin.index[ld.point]] for ld in shares)             # (n, 2)
+        mag = np.hypot(f[:, 0], f[:, 1])
+        mass = float(sum(ld.mass for ld in shares))
+        out.append({"name": name, "mass_kg": mass, "points": [ld.point for ld in shares],
+                    "weight_N": float(mass * np.hypot(*model.gravity)),
+                    "inertial_force_peak_N": float(mag.max()), "inertial_force_rms_N": float(np.sqrt(w @ mag ** 2)),
+                    "zmp_shift_peak_m": float(np.abs(shift).max()),
+                    "zmp_shift_rms_m": float(np.sqrt(w @ shift ** 2))})
+    return out

@@ -10,7 +10,7 @@ import numpy as np
 
 @functools.lru_cache(maxsize=4)
 def small_problem(form: str = "per-sample"):
-    """A 7-stage problem with a load and a slope, so that every term is non-trivial; its pattern ends in
+    """A 7-stage problem with a load, a carried object and a slope, so that every term is non-trivial; its pattern ends in
     the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
 
     Its 2.6 s keep the random points near the initial guess away from a vanishing normal reaction,
@@ -21,7 +21,8 @@ def small_problem(form: str = "per-sample"):
     from pipeline.scenario import parse_scenario
 
     doc = {"name": "small", "ground": {"slope": 0.1},
-           "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0}],
+           "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
+                     {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0}],
            "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"], "total_time": 2.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],

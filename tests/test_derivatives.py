@@ -52,12 +52,13 @@ def kinematics_case(quantity: str, wrt: str):
 
 
 def zmp_case(quantity: str, wrt: str):
-    """ZMP ``x``, ``normal`` or ``tangential`` w.r.t. one of q, qd, qdd, with loads on a slope."""
+    """ZMP ``x``, ``normal`` or ``tangential`` w.r.t. one of q, qd, qdd, with loads and a carried object on a
+    slope."""
     dfield = {"x": "dx", "normal": "dnormal", "tangential": "dtangential"}[quantity]
 
     def build(rng, body, kin):
         loads = [AppliedLoad(p, tuple(rng.uniform(-200, 200, 2)), float(rng.uniform(-10, 10)))
-                 for p in ("shoulder", "r_hand", "l_hand")]
+                 for p in ("shoulder", "r_hand", "l_hand")] + _object(rng)
         model = ZMPModel(kin, gravity_vector(rng.uniform(-0.5, 0.5)), loads)
         while True:
             s = _state(rng, body)
@@ -78,9 +79,15 @@ def zmp_case(quantity: str, wrt: str):
     return build
 
 
+def _object(rng) -> list:
+    """A carried object held by both hands (issue 15): point masses that follow the hands' accelerations."""
+    mass = float(rng.uniform(5.0, 30.0))
+    return [AppliedLoad(p, (0.0, 0.0), 0.0, mass / 2, "box") for p in ("r_hand", "l_hand")]
+
+
 def _torque_model(rng, kin):
     loads = [AppliedLoad(p, tuple(rng.uniform(-200, 200, 2)), float(rng.uniform(-10, 10)))
-             for p in ("shoulder", "r_hand")]
+             for p in ("shoulder", "r_hand")] + _object(rng)
     return ZMPModel(kin, gravity_vector(rng.uniform(-0.5, 0.5)), loads)
 
 

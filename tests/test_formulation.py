@@ -69,7 +69,8 @@ def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
     rest = zm.evaluate(q, np.zeros_like(q), np.zeros_like(q))
     static = zm.static_reaction(problem.body.mass)
     assert np.allclose(rest.tangential, static[0]) and np.allclose(rest.normal, static[1])
-    assert abs(static[0] - (-problem.body.mass * zm.gravity[0] + 80.0)) < 1e-9   # the load pulls -80 N along x
+    assert zm.object_mass == 6.0                                                  # the carried bag's weight too
+    assert abs(static[0] - (-(problem.body.mass + 6.0) * zm.gravity[0] + 80.0)) < 1e-9   # the load pulls -80 N
 
     term = next(t for _, t in problem.costs if isinstance(t, ComAccelerationCost))
     ev = problem.evaluate(x0)

@@ -144,7 +144,8 @@ PEAK_SPEED_MISSES = {"push-500"}
 
 @pytest.mark.parametrize("name", BUILTIN)
 def test_steady_and_rest_tasks_hold_their_states(name):
-    """Issue 12: steady ends within 0.1 m/s of each other and no speed above 1.5 x the mean; rest ends still."""
+    """Issue 12: steady ends within 0.1 m/s of each other and no speed above 1.5 x the mean; rest ends still
+    (every coordinate's velocity and acceleration zero)."""
     from pipeline.motion import Motion
     from pipeline.realism import realism
 
@@ -158,6 +159,11 @@ def test_steady_and_rest_tasks_hold_their_states(name):
             assert r["speed_peak_ratio"]["value"] > 1.5, f"{name} meets the peak-speed target now: remove it"
             pytest.xfail(f"{name}: peak speed {r['speed_peak_ratio']['value']:.2f} x the mean (issue 12 note)")
         assert r["speed_peak_ratio"]["value"] <= 1.5
+    motion = Motion.of_solution(pr, pred.result.x)
+    for state, t in ((start, 0.0), (end, motion.total_time)):
+        if state == "rest":
+            _, qd, qdd = motion.state(np.array([t]))
+            assert np.abs(qd).max() < 1e-3 and np.abs(qdd).max() < 1e-3, (state, t)
     if start == "rest":
         assert abs(r["speed_start"]["value"]) < 0.05
     if end == "rest":

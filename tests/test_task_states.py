@@ -83,7 +83,7 @@ def test_task_state_rows_match_finite_differences(states):
 def test_rows_say_what_the_states_are():
     problem, x0, term = _states_term(("rest", "rest"))
     ev = problem.evaluate(x0)
-    assert np.allclose(term.evaluate(ev).value, np.concatenate([ev.qd[0], ev.qd[-1]]))
+    assert np.allclose(term.evaluate(ev).value, np.concatenate([ev.qd[0], ev.qdd[0], ev.qd[-1], ev.qdd[-1]]))
     problem, x0, term = _states_term(("steady", "steady"))          # LDS ... LDS: no mirror
     ev = problem.evaluate(x0)
     k = problem.body.coordinate_index("pelvis_x")

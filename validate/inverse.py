@@ -46,6 +46,8 @@ def apply_loads(model: mujoco.MjModel, data: mujoco.MjData, loads) -> None:
     """
     data.qfrc_applied[:] = 0.0
     for load in loads:
+        if load.mass > 0.0:          # a carried object: a body of the model, no applied force
+            continue
         site = model.site(load.point)
         point = data.site_xpos[site.id].copy()
         force = np.array(to_mj(load.force))

@@ -9,6 +9,11 @@ plane lies one contact radius below ``z = 0``, so a foot point touches the
 ground exactly when its height is 0.  Slopes rotate gravity; the floor stays
 level in the model frame.  Drawn capsules collide with the floor only (a
 fall), never with each other.
+
+A carried object (a load with a mass) is one body per holding point, welded to
+the segment that owns the point (no joint, so no kinematic loop is closed): a
+point mass of its share at the point, drawn as a box that does not collide.
+Its weight and inertia are then MuJoCo's own; no force is applied for it.
 """
 
 from __future__ import annotations
@@ -90,6 +95,12 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
                             solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]),
                             rgba=[0.9, 0.2, 0.2, 1.0])
         _add_segment_geoms(mb, seg, feet, mj["segment_radius"])
+    totals: dict[str, float] = {}
+    for load in scenario.loads:
+        totals[load.object] = totals.get(load.object, 0.0) + load.mass
+    for load in scenario.loads:
+        if load.mass > 0.0:
+            _add_object_share(bodies, body, load, totals[load.object], mj["point_inertia"])
     for coord in body.actuated:
         spec.add_actuator(name=coord, target=coord, trntype=mujoco.mjtTrn.mjTRN_JOINT,
                           gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
@@ -117,11 +128,38 @@ def _add_segment_geoms(mb, seg, feet: set, radius: float) -> None:
                     rgba=[0.3, 0.5, 0.8, 1.0])
 
 
+#: Density [kg/m^3] of the drawn box of a carried object (a packed carton); drawing only.
+OBJECT_DENSITY = 300.0
+
+
+def object_body_name(load) -> str:
+    """MJCF body of one share of a carried object: ``<object>_<point>``."""
+    return f"{load.object}_{load.point}"
+
+
+def _add_object_share(bodies: dict, body: Body, load, total: float, point_inertia: float) -> None:
+    """A welded body of ``load.mass`` [kg] at ``load.point``, child of the point's segment.
+
+    Each share draws the whole object's box (``total`` [kg] at ``OBJECT_DENSITY``), so that an object held
+    in both hands shows as one box where the hands meet."""
+    owner = body.point_owner.get(load.point) or next(s.name for s in body.segments if s.parent is None)
+    xy = body.local_point(load.point) if load.point != ROOT_POINT else np.zeros(2)
+    ob = bodies[owner].add_body(name=object_body_name(load), pos=to_mj(xy))
+    ob.explicitinertial = True
+    ob.mass = load.mass
+    ob.ipos = [0.0, 0.0, 0.0]
+    ob.inertia = [point_inertia] * 3
+    half = 0.5 * (total / OBJECT_DENSITY) ** (1.0 / 3.0)
+    ob.add_geom(name=f"{object_body_name(load)}_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, half, half],
+                contype=0, conaffinity=0, mass=0.0, rgba=[0.78, 0.6, 0.38, 1.0])
+
+
 def _metadata(body: Body, scenario: Scenario) -> dict:
     """What the model was built for: checked by ``validate`` against the result files."""
     return {"body_model": body.name, "mass": body.mass, "height": body.height, "slope": scenario.slope,
             "friction": scenario.friction, "scenario": scenario.name,
-            "loads": [{"point": ld.point, "force": list(ld.force), "moment": ld.moment} for ld in scenario.loads]}
+            "loads": [{"point": ld.point, "force": list(ld.force), "moment": ld.moment, "mass": ld.mass}
+                      for ld in scenario.loads]}
 
 
 def build_model(body: Body, scenario: Scenario) -> mujoco.MjModel:
@@ -207,10 +245,13 @@ def model_table(model: mujoco.MjModel, body: Body) -> str:
     lines = [f"{'body':<13} {'mass kg':>8} {'com x':>8} {'com z':>8}  {'joint':<11} {'range rad':>17}"]
     for b in range(1, model.nbody):
         name = model.body(b).name
-        jnt = model.body_jntadr[b] + model.body_jntnum[b] - 1
-        jname = model.joint(jnt).name
-        rng = model.jnt_range[jnt]
-        rtxt = f"[{rng[0]:+.2f}, {rng[1]:+.2f}]" if model.jnt_limited[jnt] else "unlimited"
+        if model.body_jntnum[b] == 0:                   # a carried object's share, welded
+            jname, rtxt = "(welded)", ""
+        else:
+            jnt = model.body_jntadr[b] + model.body_jntnum[b] - 1
+            jname = model.joint(jnt).name
+            rng = model.jnt_range[jnt]
+            rtxt = f"[{rng[0]:+.2f}, {rng[1]:+.2f}]" if model.jnt_limited[jnt] else "unlimited"
         ipos = model.body_ipos[b]
         lines.append(f"{name:<13} {model.body_mass[b]:8.3f} {ipos[0]:8.4f} {ipos[2]:8.4f}  {jname:<11} {rtxt:>17}")
     lines.append(f"total mass {model.body_mass.sum():.3f} kg; {model.nsite} sites, "

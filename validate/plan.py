@@ -57,7 +57,7 @@ def _check_metadata(model: mujoco.MjModel, scenario: Scenario, source: str) -> N
         if abs(float(meta.get(key, np.nan)) - value) > 1e-9:
             raise InputError(source, key, f"the model was built for {key} {meta.get(key)}, "
                              f"the result for {value}")
-    loads = [(ld.point, list(ld.force), ld.moment) for ld in scenario.loads]
-    theirs = [(ld["point"], list(ld["force"]), ld["moment"]) for ld in meta.get("loads", [])]
+    loads = [(ld.point, list(ld.force), ld.moment, ld.mass) for ld in scenario.loads]
+    theirs = [(ld["point"], list(ld["force"]), ld["moment"], ld.get("mass", 0.0)) for ld in meta.get("loads", [])]
     if loads != theirs:
         raise InputError(source, "loads", f"the model was built for loads {theirs}, the result for {loads}")

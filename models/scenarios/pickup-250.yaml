@@ -1,12 +1,12 @@
-# Picking up a 250 N object from a table and delivering it 2 m further on, a
-# little higher: its weight acts at the hands (125 N each); the hands are at
-# the pick-up point at the start and at the delivery point at the end.
+# Picking up a 25.5 kg box (250 N) from a table and delivering it 2 m further
+# on, a little higher: held in both hands (12.75 kg each), its weight and its
+# inertia follow the hands; the hands are at the pick-up point at the start
+# and at the delivery point at the end.
 name: pickup-250
 body: {model: human13, mass: 80.0, height: 1.75}
 ground: {slope: 0.0, friction: 1.0}
 loads:
-  - {point: r_hand, force: [0.0, -125.0], moment: 0.0}
-  - {point: l_hand, force: [0.0, -125.0], moment: 0.0}
+  - {name: box, points: [r_hand, l_hand], mass: 25.5}
 stepping:
   pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
   duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9]}

@@ -121,7 +121,8 @@ def mirrored(coordinates) -> list[int]:
 class TaskStates(Term):
     """The task's states at the ends (scenario ``boundary_states``) [m, rad, m/s, rad/s]:
 
-    ``rest``: ``qd = 0`` at that end (13 rows); ``steady`` (a pair): the end
+    ``rest``: ``qd = 0`` and ``qdd = 0`` at that end (26 rows: standing still, not a turning point of the
+    motion, where a carried object's inertia would cancel its weight); ``steady`` (a pair): the end
     state is the start state advanced by the stride, ``q_c(T) = q_m(c)(0)``
     for every coordinate but ``pelvis_x`` and ``qd_c(T) = qd_m(c)(0)`` for
     all, ``m`` the mirror (left and right swapped) when the pattern ends in
@@ -137,7 +138,7 @@ class TaskStates(Term):
         return tuple(problem.scenario.boundary_states) != ("free", "free")
 
     def _items(self):
-        """Rows as (end sample, end coordinate, 'q' or 'qd', start coordinate or None)."""
+        """Rows as (end sample, end coordinate, 'q', 'qd' or 'qdd', start coordinate or None)."""
         pr = self.problem
         sc, body = pr.scenario, pr.body
         n, k = len(pr.samples), body.n_coordinates
@@ -149,10 +150,9 @@ class TaskStates(Term):
             skip = body.coordinate_index("pelvis_x")
             items += [(n - 1, c, "q", m[c]) for c in range(k) if c != skip]
             items += [(n - 1, c, "qd", m[c]) for c in range(k)]
-        if start == "rest":
-            items += [(0, c, "qd", None) for c in range(k)]
-        if end == "rest":
-            items += [(n - 1, c, "qd", None) for c in range(k)]
+        for at, state in ((0, start), (n - 1, end)):
+            if state == "rest":
+                items += [(at, c, what, None) for what in ("qd", "qdd") for c in range(k)]
         return items
 
     def rows(self):
@@ -171,11 +171,12 @@ class TaskStates(Term):
         rows = self.rows()
         cols = np.array([c for _, c, _, _ in items], int)
         velocity = np.array([what == "qd" for _, _, what, _ in items])
+        accel = np.array([what == "qdd" for _, _, what, _ in items])
         one = np.zeros((m, k))
         one[np.arange(m), cols] = 1.0
-        pick_q, pick_qd = one * ~velocity[:, None], one * velocity[:, None]
-        val = np.where(velocity, ev.qd[rows, cols], ev.q[rows, cols])
-        jac = ev.chain(rows, pick_q, pick_qd)
+        position = ~velocity & ~accel
+        val = np.where(velocity, ev.qd[rows, cols], np.where(accel, ev.qdd[rows, cols], ev.q[rows, cols]))
+        jac = ev.chain(rows, one * position[:, None], one * velocity[:, None], one * accel[:, None])
         paired = np.array([other is not None for *_, other in items])
         if np.any(paired):                       # steady rows: minus the (mirrored) start state
             others = np.array([other for *_, other in items if other is not None], int)
