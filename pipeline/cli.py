@@ -145,7 +145,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pipeline.app.run import report_directory
 
-    written = report_directory(args.directory)
+    written = report_directory(args.directory, getattr(args, "frames", "spread"))
     if not getattr(args, "quiet", False) or args.command == "report":
         print("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
@@ -368,8 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
     p.set_defaults(run=_cmd_validate)
 
-    p = sub.add_parser("report", help="draw frames.png, zmp.png, joints.png, torques.png and realism.png")
+    p = sub.add_parser("report", help="draw frames.png, zmp.png, joints.png, torques.png, realism.png and "
+                       "report.html (one self-contained page)")
     p.add_argument("directory", help="a directory written by 'gaitzmp optimize'")
+    p.add_argument("--frames", choices=("spread", "overlay"), default="spread",
+                   help="frames.png: figures spread along the ground (default) or overlaid at their true places")
     p.set_defaults(run=_cmd_report)
 
     p = sub.add_parser("render", help="render the planned or replayed motion to a video (.mp4 or .gif)")

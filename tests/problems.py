@@ -10,8 +10,8 @@ import numpy as np
 
 @functools.lru_cache(maxsize=4)
 def small_problem(form: str = "per-sample"):
-    """A 7-stage problem with a load, a carried object and a slope, so that every term is non-trivial; its pattern ends in
-    the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
+    """A 7-stage problem with a load, a carried object and a slope, so that every term is non-trivial; its
+    pattern ends in the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
 
     Its 2.6 s keep the random points near the initial guess away from a vanishing normal reaction,
     where the ZMP's division by it makes central differences (not the derivatives) inaccurate.

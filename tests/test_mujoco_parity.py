@@ -97,3 +97,22 @@ def test_joint_ranges_are_the_bodys_and_the_floating_base_rotates_freely(body, d
         else:
             assert model.jnt_limited[jnt], name
             np.testing.assert_allclose(model.jnt_range[jnt], [body.lower[i], body.upper[i]], atol=1e-12)
+
+
+def test_the_drawing_has_scenery_a_head_and_two_sides_and_none_of_it_collides(body, default_scenario_fx):
+    """Issue 15: checkered floor, sky, a shadow-casting light, a head, left and right in two colours; the head,
+    neck and object boxes collide with nothing, so the physics is the same model."""
+    model = build_model(body, default_scenario_fx)
+    kinds = {int(model.tex_type[i]) for i in range(model.ntex)}
+    assert {int(mujoco.mjtTexture.mjTEXTURE_2D), int(mujoco.mjtTexture.mjTEXTURE_SKYBOX)} <= kinds
+    assert model.geom_matid[model.geom("floor").id] >= 0
+    assert model.light_castshadow.any()
+    for name in ("head", "neck"):
+        g = model.geom(name).id
+        assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
+        assert model.body(model.geom_bodyid[g]).name == "trunk"
+    head = model.geom("head").id
+    assert model.geom_pos[head][2] > model.site("shoulder").pos[2]                 # above the shoulder
+    left = model.geom_rgba[model.geom("l_thigh_geom0").id]
+    right = model.geom_rgba[model.geom("r_thigh_geom0").id]
+    assert np.abs(left - right).max() > 0.3

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from html.parser import HTMLParser
 
 import numpy as np
 import pytest
@@ -160,3 +161,86 @@ def test_realism_figure_draws_a_figure_without_data(tmp_path):
                "cadence": {"value": 100.0, "unit": "1/min", "range": [90.0, 120.0], "outside": False}}
     realism_figure(motion, figures, tmp_path / "realism.png")
     assert (tmp_path / "realism.png").stat().st_size > 0
+
+
+class _Page(HTMLParser):
+    """What a browser would load and show of report.html: images, external references, table rows by class."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.images, self.external, self.rows = [], [], {}
+        self._table, self._row, self._cell = None, None, None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+        for key in ("src", "href"):
+            if key in a and not a[key].startswith("data:"):
+                self.external.append(a[key])
+        if tag in ("link", "script", "iframe", "object"):
+            self.external.append(tag)
+        if tag == "table":
+            self._table = a.get("class", "")
+        elif tag == "tr":
+            self._row = []
+        elif tag == "td" and self._row is not None:
+            self._cell = ""
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell += data
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._row is not None and self._cell is not None:
+            self._row.append(self._cell.strip())
+            self._cell = None
+        elif tag == "tr" and self._row:
+            self.rows.setdefault(self._table, []).append(self._row)
+            self._row = None
+        elif tag == "table":
+            self._table = None
+
+
+def test_report_html_embeds_every_figure_and_lists_every_check(push_run):
+    """Issue 15: one self-contained page: every PNG of the directory embedded (the same bytes), nothing loaded
+    from elsewhere, every MuJoCo check with its value, threshold and verdict, every realism figure."""
+    import base64
+    import json
+
+    from pipeline.cli import main
+
+    assert main(["report", str(push_run)]) == 0
+    page = _Page()
+    page.feed((push_run / "report.html").read_text(encoding="utf-8"))
+    page.close()
+    assert page.external == []
+    pngs = sorted(p.name for p in push_run.glob("*.png"))
+    assert len(pngs) == 5 and len(page.images) == 5
+    embedded = {base64.b64decode(src.split(",", 1)[1]) for src in page.images
+                if src.startswith("data:image/png;base64,")}
+    assert embedded == {(push_run / name).read_bytes() for name in pngs}
+    validation = json.loads((push_run / "validation.json").read_text())
+    listed = {row[0]: row for row in page.rows["checks"]}
+    assert set(listed) == set(validation["checks"])
+    for name, check in validation["checks"].items():
+        verdict = "info" if check["passed"] is None else "pass" if check["passed"] else "FAIL"
+        assert listed[name][3] == verdict, name
+        assert float(listed[name][1]) == pytest.approx(check["value"], rel=1e-3) or check["value"] in (True, False)
+    realism = json.loads((push_run / "result.json").read_text())["realism"]
+    assert {row[0] for row in page.rows["realism"]} == set(realism)
+
+
+def test_report_html_without_validation_says_so(tmp_path):
+    from pipeline.cli import main
+
+    write_run(optimized("push-250"), tmp_path)
+    assert main(["report", str(tmp_path), "--frames", "overlay"]) == 0
+    text = (tmp_path / "report.html").read_text()
+    assert "Not validated" in text and "checks" not in _parsed(text).rows
+
+
+def _parsed(text: str) -> _Page:
+    page = _Page()
+    page.feed(text)
+    return page

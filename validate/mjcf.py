@@ -8,7 +8,8 @@ heel and toe contact spheres are centred on the foot points and the floor
 plane lies one contact radius below ``z = 0``, so a foot point touches the
 ground exactly when its height is 0.  Slopes rotate gravity; the floor stays
 level in the model frame.  Drawn capsules collide with the floor only (a
-fall), never with each other.
+fall), never with each other; the head is drawn only.  The scenery (checkered
+floor, sky, shadows) is drawing only.
 
 A carried object (a load with a mass) is one body per holding point, welded to
 the segment that owns the point (no joint, so no kinematic loop is closed): a
@@ -52,12 +53,14 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
     spec.option.gravity = to_mj(gravity_vector(scenario.slope, STANDARD_GRAVITY))
     spec.add_text(name=METADATA, data=json.dumps(_metadata(body, scenario), sort_keys=True))
     r_contact = mj["contact_radius"]
+    _add_scenery(spec)
     world = spec.worldbody
     world.add_light(name="sun", pos=[0.0, -3.0, 4.0], dir=[0.0, 0.6, -0.8],
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=True,
+                    diffuse=[0.6, 0.6, 0.6], specular=[0.1, 0.1, 0.1])
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
                    pos=[0.0, 0.0, -r_contact], contype=FLOOR_BITS[0], conaffinity=FLOOR_BITS[1],
-                   friction=[scenario.friction, 0.005, 0.0001], rgba=[0.8, 0.8, 0.75, 1.0],
+                   friction=[scenario.friction, 0.005, 0.0001], material="floor",
                    solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]))
     bodies: dict[str, mujoco.MjsBody] = {}
     feet = set(body.foot_points.values())
@@ -95,6 +98,8 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
                             solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]),
                             rgba=[0.9, 0.2, 0.2, 1.0])
         _add_segment_geoms(mb, seg, feet, mj["segment_radius"])
+        if seg.parent is None and "shoulder" in seg.points:
+            _add_head(mb, seg.points["shoulder"], body.height)
     totals: dict[str, float] = {}
     for load in scenario.loads:
         totals[load.object] = totals.get(load.object, 0.0) + load.mass
@@ -109,8 +114,42 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
     return spec
 
 
+#: Drawn colours: left limbs, right limbs, the trunk and head (the chronophotograph's, validate.report.chrono).
+SIDE_RGBA = {"l_": [0.12, 0.47, 0.71, 1.0], "r_": [1.0, 0.5, 0.05, 1.0], "": [0.2, 0.2, 0.22, 1.0]}
+#: Head and neck from the shoulder to the vertex, and the head's radius, as fractions of body height (Winter
+#: 2009, Biomechanics and motor control of human movement, Fig. 4.1: 0.182 H); drawing only (the head's mass is
+#: the trunk's).
+HEAD_NECK_H, HEAD_RADIUS_H = 0.182, 0.055
+
+
+def _add_scenery(spec) -> None:
+    """What MuJoCo's own models have: a checkered floor, a sky, a soft headlight and shadows (drawing only)."""
+    spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                     rgb1=[0.32, 0.36, 0.4], rgb2=[0.22, 0.26, 0.3], mark=mujoco.mjtMark.mjMARK_EDGE,
+                     markrgb=[0.7, 0.7, 0.7], width=300, height=300)
+    floor = spec.add_material(name="floor", texuniform=True, texrepeat=[2.0, 2.0], reflectance=0.15)
+    floor.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.55, 0.7, 0.88], rgb2=[0.95, 0.97, 1.0],
+                     width=512, height=3072)
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    spec.visual.quality.shadowsize = 4096
+
+
+def _add_head(mb, shoulder, height: float) -> None:
+    """A drawn head on the trunk above the shoulder, along the trunk's axis (it collides with nothing)."""
+    axis = np.asarray(shoulder, float) / max(float(np.linalg.norm(shoulder)), 1e-9)
+    centre = np.asarray(shoulder, float) + axis * (HEAD_NECK_H - HEAD_RADIUS_H) * height
+    mb.add_geom(name="head", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[HEAD_RADIUS_H * height, 0, 0],
+                pos=to_mj(centre), contype=0, conaffinity=0, rgba=SIDE_RGBA[""])
+    mb.add_geom(name="neck", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.02 * height, 0, 0],
+                fromto=to_mj(shoulder) + to_mj(centre), contype=0, conaffinity=0, rgba=SIDE_RGBA[""])
+
+
 def _add_segment_geoms(mb, seg, feet: set, radius: float) -> None:
-    """Drawn capsules from a segment's origin to each of its points.
+    """Drawn capsules from a segment's origin to each of its points, left and right in two colours.
 
     Foot capsules (ankle to heel and toe, and the sole) are drawn only: the
     contact spheres carry the foot's contact.  Other capsules collide with
@@ -125,7 +164,7 @@ def _add_segment_geoms(mb, seg, feet: set, radius: float) -> None:
     for k, (a, b) in enumerate(segments):
         mb.add_geom(name=f"{seg.name}_geom{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r, 0, 0],
                     fromto=to_mj(a) + to_mj(b), contype=bits[0], conaffinity=bits[1],
-                    rgba=[0.3, 0.5, 0.8, 1.0])
+                    rgba=SIDE_RGBA.get(seg.name[:2], SIDE_RGBA[""]))
 
 
 #: Density [kg/m^3] of the drawn box of a carried object (a packed carton); drawing only.

@@ -38,9 +38,10 @@ def validate_directory(directory, thresholds: dict | None = None):
     return validation, document
 
 
-def report_directory(directory) -> list[Path]:
-    """Draw a run directory's figures (``validate.report.figures.write_report``); the files written."""
+def report_directory(directory, frames: str = "spread") -> list[Path]:
+    """Draw a run directory's figures and report.html (``validate.report.figures.write_report``); the files
+    written.  ``frames``: the chronophotograph's layout, ``spread`` or ``overlay``."""
     from pipeline.motion import load_motion
     from validate.report.figures import write_report
 
-    return write_report(load_motion(directory))
+    return write_report(load_motion(directory), frames)

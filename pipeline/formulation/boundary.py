@@ -130,7 +130,7 @@ class TaskStates(Term):
     A steady row couples the first and the last sample (``row_samples``).
     """
 
-    name, unit, order = "task_states", "m, rad, m/s or rad/s", 75
+    name, unit, order = "task_states", "m, rad, m/s, rad/s, m/s^2 or rad/s^2", 75
     scale, tolerance = 1e-3, 1e-4
 
     @classmethod

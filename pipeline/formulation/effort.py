@@ -2,9 +2,10 @@
 
 The torques are the inverse dynamics of ``pipeline.torques`` at each sample
 (the ground reaction shared between the stage's two contact points by where
-the ZMP lies between them, with the smooth share ``pipeline.torques.smooth_share``
-so that the derivatives are smooth at a stage change, where the ZMP sits
-exactly on the shared point, and bounded far outside the support).  ``r_j = tau_j / S_j`` with ``S_j`` the joint's maximal voluntary
+the ZMP lies between them, with the smooth share
+``pipeline.torques.smooth_share`` so that the derivatives are smooth at a stage
+change, where the ZMP sits exactly on the shared point, and bounded far
+outside the support).  ``r_j = tau_j / S_j`` with ``S_j`` the joint's maximal voluntary
 torque (``Body.strength``, from the body model's ``strength``, scaled with
 the body's mass).  The cost is the Iowa group's "dynamic effort", the time
 integral of squared normalized torques (reviewed by Xiang, Arora &

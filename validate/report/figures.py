@@ -14,9 +14,6 @@ import numpy as np
 
 from pipeline.errors import InputError
 
-#: Frames of the chronophotograph per second of motion.
-FRAMES_PER_S = 5.0
-
 
 def require_matplotlib():
     """The pyplot module with the file-only Agg backend, or a one-line InputError."""
@@ -47,55 +44,12 @@ def _stage_shading(ax, motion):
                 ha="center", va="bottom", fontsize=7)
 
 
-def frames_figure(motion, path: Path, frames_per_s: float = FRAMES_PER_S) -> None:
-    """``frames.png``: the stick figure at regular intervals, ground line, loads as arrows, contacts marked.
+def frames_figure(motion, path: Path, layout: str = "spread") -> None:
+    """``frames.png``: the chronophotograph (``validate.report.chrono``), frames spread along the ground or
+    (``layout="overlay"``) at their true places."""
+    from validate.report.chrono import chronophotograph
 
-    Drawn in the world frame: on a slope the ground line is tilted by the
-    scenario's slope [rad] and gravity points down the page.
-    """
-    from pipeline.kinematics import Kinematics
-
-    plt = require_matplotlib()
-    body, sc = motion.body, motion.scenario
-    kin = Kinematics(body)
-    n = max(2, int(round(motion.total_time * frames_per_s)) + 1)
-    t = np.linspace(0.0, motion.total_time, n)
-    q, qd, qdd = motion.state(t)
-    pos = kin.evaluate(q, qd, qdd).pos[:, : len(kin.point_names)]          # (n, P, 2) ground frame
-    R = _ground_frame(sc.slope)
-    world = pos @ R.T
-    fig, ax = plt.subplots(figsize=(12, 4.2))
-    lines = [(seg.origin, name) for seg in body.segments for name in seg.points]
-    feet = [(f"{side}_heel", f"{side}_toe") for side in "lr"]
-    cmap = plt.get_cmap("viridis")
-    stage_of = motion.stage_at(t)
-    for k in range(n):
-        colour = cmap(k / max(n - 1, 1))
-        for a, b in lines + feet:
-            pa, pb = world[k, kin.index[a]], world[k, kin.index[b]]
-            ax.plot([pa[0], pb[0]], [pa[1], pb[1]], color=colour, lw=1.4)
-        for key in motion.stages[stage_of[k]].contact:
-            p = world[k, kin.index[body.foot_points[key]]]
-            ax.plot(p[0], p[1], "v", color=colour, ms=5)
-        for load in sc.loads:
-            p = world[k, kin.index[load.point]]
-            f = R @ np.asarray(load.force, float)
-            norm = np.linalg.norm(f)
-            if norm > 0:
-                d = 0.25 * f / norm
-                ax.annotate("", xy=p + d, xytext=p, arrowprops=dict(arrowstyle="->", color="crimson", lw=1.2))
-    xs = world[..., 0]
-    span = np.array([xs.min() - 0.3, xs.max() + 0.3])
-    ground = np.column_stack([span / np.cos(sc.slope), np.zeros(2)]) @ R.T
-    ax.plot(ground[:, 0], ground[:, 1], color="0.3", lw=1.0)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    loads = ", ".join(f"{ld.point} {tuple(round(v, 1) for v in ld.force)} N" for ld in sc.loads) or "no load"
-    ax.set_title(f"{sc.name}: {n} frames over {motion.total_time:.2f} s (dark = start); slope {sc.slope:.2f} rad; "
-                 f"{loads}", fontsize=9)
-    fig.tight_layout()
-    _save(fig, path)
+    chronophotograph(motion, path, layout)
 
 
 def zmp_figure(motion, path: Path, validation: dict | None = None, replay=None) -> None:
@@ -186,9 +140,10 @@ def realism_figure(motion, figures: dict, path: Path) -> None:
     _save(fig, path)
 
 
-def write_report(motion) -> list[Path]:
-    """Draw the figures of a motion's directory; the replay's CoP when ``replay.npz`` exists, and
-    realism.png when result.json has the realism figures."""
+def write_report(motion, frames: str = "spread") -> list[Path]:
+    """Draw the figures of a motion's directory (the replay's CoP when ``replay.npz`` exists, realism.png when
+    result.json has the realism figures) and report.html with all of them (``validate.report.html``).
+    ``frames``: the chronophotograph's layout."""
     import json
 
     from pipeline.kinematics import Kinematics
@@ -212,7 +167,7 @@ def write_report(motion) -> list[Path]:
         except (OSError, ValueError, KeyError, EOFError) as exc:
             raise InputError(str(d / "replay.npz"), "", f"unreadable or truncated ({exc})") from None
     written = [d / "frames.png", d / "zmp.png", d / "joints.png", d / "torques.png"]
-    frames_figure(motion, written[0])
+    frames_figure(motion, written[0], frames)
     zmp_figure(motion, written[1], validation, replay)
     t = np.linspace(0.0, motion.total_time, max(200, int(motion.total_time * 200)))
     q, qd, qdd = motion.state(t)
@@ -228,6 +183,9 @@ def write_report(motion) -> list[Path]:
     if isinstance(figures, dict) and figures:
         written.append(d / "realism.png")
         realism_figure(motion, figures, written[-1])
+    from validate.report.html import write_html
+
+    written.append(write_html(d, motion.result, validation, list(written)))
     return written
 
 

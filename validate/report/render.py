@@ -3,9 +3,14 @@
 Frames come from MuJoCo's ``Renderer`` (headless: ``MUJOCO_GL=egl``, or
 ``osmesa`` when EGL is missing; ``validate.gl.choose_backend`` sets it before
 ``mujoco`` is first imported, which ``pipeline.cli`` does).  A side camera follows the
-pelvis; each applied load is drawn as a red arrow at its site (0.6 m per
-500 N).  The model is the directory's own ``model.xml``: the floor is level in
-the model frame and a slope shows as tilted gravity, not a tilted floor.
+pelvis; each applied force is drawn as a red arrow at its site (0.6 m per
+500 N); a carried object is the model's own box.  The model is the directory's own
+``model.xml`` (checkered floor, sky, shadows, a head, left and right limbs in
+two colours: ``validate.mjcf``).  Its floor is level and a slope is tilted
+gravity, so on a slope each frame is rendered larger and turned by the slope,
+then cropped: the ground rises on the page and gravity points down it.  The
+stage, the time and the source (plan or replay) are written on every frame
+(Pillow, which imageio brings).
 Video files are written by imageio (``.mp4`` through its ffmpeg plugin, a
 static ffmpeg build from PyPI; ``.gif`` through Pillow): a well-kept library
 that needs no system ffmpeg.
@@ -68,8 +73,13 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
     data = mujoco.MjData(model)
     idx = qpos_index(model, plan.body)
     ix, iy = (plan.body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
+    stage_of = plan.stage_at(np.clip(t, 0.0, plan.total_time))
+    slope = float(plan.scenario.slope)
+    big_w, big_h = _turned_size(width, height, slope)
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), big_w)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), big_h)
     try:
-        renderer = mujoco.Renderer(model, height, width)
+        renderer = mujoco.Renderer(model, big_h, big_w)
     except Exception as exc:                        # no GL context: EGL/OSMesa libraries missing
         raise InputError("MUJOCO_GL=" + os.environ.get("MUJOCO_GL", ""), "",
                          f"offscreen rendering unavailable ({str(exc).splitlines()[0] if str(exc) else exc!r}); "
@@ -90,7 +100,10 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
                 camera.lookat[:] = (q[k, ix], 0.0, max(0.6, 0.55 * q[k, iy] + 0.3))
                 renderer.update_scene(data, camera)
                 _draw_loads(renderer.scene, model, data, plan.scenario.loads)
-                frame = renderer.render()
+                frame = _turned(renderer.render(), slope, width, height)
+                st = plan.stages[stage_of[k]]
+                caption = f"{plan.scenario.name}  {source}   t {t[k]:5.2f} s   stage {stage_of[k]}: {st.kind}"
+                frame = _caption(frame, caption)
                 stats.append(float(frame.std()))
                 writer.append_data(frame)
         os.replace(tmp, out)
@@ -102,13 +115,54 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
             "min_pixel_std": float(min(stats)) if stats else 0.0}
 
 
+def _turned_size(width: int, height: int, slope: float) -> tuple[int, int]:
+    """The render size whose centre, turned by ``slope`` [rad], still fills ``width x height`` pixels."""
+    if slope == 0.0:
+        return width, height
+    c, s = abs(np.cos(slope)), abs(np.sin(slope))
+    return int(np.ceil(width * c + height * s)) + 2, int(np.ceil(width * s + height * c)) + 2
+
+
+def _turned(frame: np.ndarray, slope: float, width: int, height: int) -> np.ndarray:
+    """``frame`` turned counter-clockwise by ``slope`` [rad] about its centre, cropped to ``width x height``."""
+    if slope == 0.0:
+        return frame
+    from PIL import Image
+
+    img = Image.fromarray(frame).rotate(np.degrees(slope), resample=Image.Resampling.BICUBIC)
+    w, h = img.size
+    left, top = (w - width) // 2, (h - height) // 2
+    return np.asarray(img.crop((left, top, left + width, top + height)))
+
+
+def _caption(frame: np.ndarray, text: str) -> np.ndarray:
+    """The frame with ``text`` written on a dark band along its top."""
+    from PIL import Image, ImageDraw
+
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img)
+    size = max(11, frame.shape[0] // 24)
+    try:
+        from PIL import ImageFont
+
+        font = ImageFont.load_default(size=size)
+    except (TypeError, OSError):            # an old Pillow without sized default fonts
+        font = None
+    draw.rectangle((0, 0, frame.shape[1], int(size * 1.6)), fill=(20, 24, 30))
+    draw.text((8, int(size * 0.25)), text, fill=(240, 240, 240), font=font)
+    return np.asarray(img)
+
+
 def _draw_loads(scene, model, data, loads) -> None:
-    """Append one red arrow per applied load to a scene (force direction, length by magnitude)."""
+    """Append one red arrow per applied force to a scene (force direction, length by magnitude); a carried
+    object is a body of the model and drawn by it."""
     import mujoco
 
     from validate.mjcf import to_mj
 
     for load in loads:
+        if load.mass:
+            continue
         force = np.array(to_mj(load.force), float)
         norm = np.linalg.norm(force)
         if norm == 0 or scene.ngeom >= scene.maxgeom:

@@ -1,0 +1,159 @@
+"""``report.html`` (issue 15, part 4): one self-contained page summarizing a run directory.
+
+The scenario, the solve (status, iterations, time, cost terms, constraint
+violations against their tolerances, stage durations, step lengths, peak
+torques, carried objects), the MuJoCo checks as a table (value, threshold,
+pass/fail) when ``validation.json`` exists, the realism figures against their
+normative ranges, and every figure of the directory embedded as a
+``data:image/png;base64`` URI: the page needs no other file and no network.
+Everything written from the files is HTML-escaped.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from html import escape
+from pathlib import Path
+
+from pipeline.atomic import atomic_write_text
+
+STYLE = """
+body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1200px; color: #222; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.15em; border-bottom: 1px solid #ccc; margin-top: 1.6em; }
+table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+.pass { color: #176117; font-weight: 600; } .fail { color: #b00020; font-weight: 600; }
+.info { color: #666; } figure { margin: 1em 0; } img { max-width: 100%; border: 1px solid #eee; }
+pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
+"""
+
+
+def _num(value, digits: int = 4) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (int, float)):
+        return f"{value:.{digits}g}"
+    return escape(str(value))
+
+
+def _table(header: list[str], rows: list[list[str]], cls: str = "") -> str:
+    """Rows are HTML already (escape their text before)."""
+    head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(row) + "</tr>" for row in rows)
+    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def _td(text: str, cls: str = "") -> str:
+    return f'<td class="{cls}">{text}</td>' if cls else f"<td>{text}</td>"
+
+
+def _verdict(passed) -> str:
+    if passed is None:
+        return _td("info", "info")
+    return _td("pass", "pass") if passed else _td("FAIL", "fail")
+
+
+def _scenario_section(result: dict) -> str:
+    from pipeline.scenario import describe_loads, scenario_from_dict
+
+    d = result.get("scenario", {})
+    try:
+        loads = describe_loads(scenario_from_dict(d, "result.json").loads)
+    except Exception:                  # an older or hand-edited result: show the raw loads
+        loads = json.dumps(d.get("loads"))
+    rows = [["body", f"{d.get('body_model')} {_num(d.get('mass'))} kg, {_num(d.get('height'))} m"],
+            ["ground", f"slope {_num(d.get('slope'))} rad, friction {_num(d.get('friction'))}"],
+            ["loads", loads], ["stepping pattern", " ".join(d.get("pattern", []))],
+            ["total time", f"{_num(d.get('total_time'))} s"],
+            ["boundary states", " / ".join(d.get("boundary_states", []))],
+            ["source", str(d.get("source"))]]
+    table = _table(["", ""], [[_td(escape(k)), _td(escape(v))] for k, v in rows])
+    full = escape(json.dumps(d, indent=2, allow_nan=False))
+    return f"<h2>Scenario</h2>{table}<details><summary>resolved scenario</summary><pre>{full}</pre></details>"
+
+
+def _solve_section(result: dict) -> str:
+    rows = [["status", result.get("status")], ["message", result.get("message")],
+            ["strategy", (result.get("strategy") or {}).get("name")],
+            ["iterations", result.get("iterations")], ["evaluations", result.get("evaluations")],
+            ["wall time", f"{_num(result.get('wall_time_s'), 3)} s"], ["cost", _num(result.get("cost"), 6)]]
+    rows += [[f"cost term {k}", _num(v, 5)] for k, v in (result.get("cost_terms") or {}).items()]
+    out = "<h2>Solve</h2>" + _table(["", ""], [[_td(escape(str(k))), _td(escape(str(v)))] for k, v in rows])
+    tol, units = result.get("tolerances") or {}, result.get("units") or {}
+    vrows = []
+    for name, value in (result.get("violations") or {}).items():
+        t = tol.get(name)
+        ok = None if t is None or value is None else value <= t
+        vrows.append([_td(escape(name)), _td(_num(value), "num"), _td(_num(t), "num"), _td(escape(units.get(name, ""))),
+                      _verdict(ok)])
+    out += "<h3>Constraint violations</h3>" + _table(["constraint", "violation", "tolerance", "unit", ""], vrows)
+    names, durations = result.get("stage_names") or [], result.get("stage_durations_s") or []
+    out += "<h3>Stages and steps</h3>" + _table(
+        ["stage"] + [f"{j}: {escape(n)}" for j, n in enumerate(names)],
+        [[_td("duration s")] + [_td(_num(v, 3), "num") for v in durations]])
+    steps = result.get("step_lengths_m") or []
+    out += _table(["step"] + [str(i + 1) for i in range(len(steps))],
+                  [[_td("length m")] + [_td(_num(v, 3), "num") for v in steps]])
+    peaks = result.get("peak_torque_Nm") or {}
+    out += "<h3>Peak joint torques</h3>" + _table(list(peaks), [[_td(_num(v, 4), "num") for v in peaks.values()]])
+    objects = result.get("objects") or []
+    if objects:
+        keys = ["name", "mass_kg", "points", "weight_N", "inertial_force_peak_N", "inertial_force_rms_N",
+                "zmp_shift_peak_m", "zmp_shift_rms_m"]
+        out += "<h3>Carried objects</h3>" + _table(keys, [[_td(escape(" + ".join(o[k])) if k == "points" else
+                                                          _num(o.get(k))) for k in keys] for o in objects])
+    return out
+
+
+def _validation_section(validation: dict | None) -> str:
+    if validation is None:
+        return "<h2>Validation in MuJoCo</h2><p>Not validated: run <code>gaitzmp validate DIR</code>.</p>"
+    rows = [[_td(escape(name)), _td(_num(c.get("value")), "num"), _td(_num(c.get("threshold")), "num"),
+             _verdict(c.get("passed"))] for name, c in (validation.get("checks") or {}).items()]
+    verdict = '<span class="pass">passed</span>' if validation.get("passed") else '<span class="fail">FAILED</span>'
+    return (f"<h2>Validation in MuJoCo: {verdict}</h2>"
+            + _table(["check", "value", "threshold", "result"], rows, "checks"))
+
+
+def _realism_section(figures: dict | None) -> str:
+    if not figures:
+        return ""
+    rows = []
+    for name, f in figures.items():
+        band = "" if f.get("range") is None else f"[{_num(f['range'][0])}, {_num(f['range'][1])}]"
+        outside = f.get("outside")
+        verdict = _td("", "info") if outside is None else (_td("outside", "fail") if outside else _td("inside", "pass"))
+        rows.append([_td(escape(name)), _td(_num(f.get("value")), "num"), _td(escape(str(f.get("unit", "")))),
+                     _td(escape(band)), verdict, _td(escape(str(f.get("source", ""))))])
+    return ("<h2>Realism against normative bands</h2>"
+            + _table(["figure", "value", "unit", "band", "", "source"], rows, "realism"))
+
+
+def _figures_section(images: list[Path]) -> str:
+    out = ["<h2>Figures</h2>"]
+    for path in images:
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        out.append(f'<figure><img alt="{escape(path.name)}" src="data:image/png;base64,{data}">'
+                   f"<figcaption>{escape(path.name)}</figcaption></figure>")
+    return "".join(out)
+
+
+def write_html(directory, result: dict, validation: dict | None, images: list[Path]) -> Path:
+    """Write ``DIR/report.html`` atomically (module docstring); returns its path."""
+    d = Path(directory)
+    sc = result.get("scenario", {})
+    title = f"gaitzmp: {sc.get('name', d.name)}"
+    status = escape(str(result.get("status")))
+    page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
+            f"<style>{STYLE}</style></head><body><h1>{escape(title)} ({status})</h1>"
+            + _scenario_section(result) + _solve_section(result) + _validation_section(validation)
+            + _realism_section(result.get("realism")) + _figures_section(images)
+            + f"<p class=\"info\">gaitzmp {escape(str((result.get('versions') or {}).get('gaitzmp', '')))}</p>"
+            + "</body></html>\n")
+    path = d / "report.html"
+    atomic_write_text(path, page)
+    return path
