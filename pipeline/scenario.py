@@ -173,7 +173,9 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     for i, item in enumerate(r.sequence(top.get("loads", []) or [], "loads")):
         shares = _parse_load(r, item, i, body)
         if shares[0].object and any(ld.object == shares[0].object for ld in loads):
-            raise r.fail(f"loads[{i}].name", f"expected a name no other object has, got {shares[0].object}")
+            given = isinstance(item, dict) and "name" in item
+            raise r.fail(f"loads[{i}].name", f"expected a name no other object has, got {shares[0].object}"
+                         + ("" if given else " (its default name: give it a name)"))
         loads.extend(shares)
     loads = tuple(loads)
     pattern, bounds, total = _parse_stepping(r, top["stepping"])
@@ -339,9 +341,11 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
     keys = {f for f in Scenario.__dataclass_fields__}
     # boundary_states: result files written before it existed had free ends
     doc = r.mapping(d, "scenario", keys, keys - {"source", "validation", "boundary_states"})
+    # mass, object: result files written before issue 15 had forces only
     loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"],
-                              mass=float(ld.get("mass", 0.0)), object=ld.get("object", ""))
-                  for ld in r.sequence(doc["loads"], "scenario.loads"))
+                              mass=r.number(ld.get("mass", 0.0), f"scenario.loads[{i}].mass", 0.0, MASS_RANGE_KG[1]),
+                              object=ld.get("object", ""))
+                  for i, ld in enumerate(r.sequence(doc["loads"], "scenario.loads")))
     boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
     return Scenario(name=doc["name"], source=source, body_model=doc["body_model"], mass=float(doc["mass"]),
                     height=float(doc["height"]), slope=float(doc["slope"]), friction=float(doc["friction"]),

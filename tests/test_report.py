@@ -224,9 +224,15 @@ def test_report_html_embeds_every_figure_and_lists_every_check(push_run):
     listed = {row[0]: row for row in page.rows["checks"]}
     assert set(listed) == set(validation["checks"])
     for name, check in validation["checks"].items():
-        verdict = "info" if check["passed"] is None else "pass" if check["passed"] else "FAIL"
+        info = check["passed"] is None or check["threshold"] is None        # null threshold: no limit
+        verdict = "info" if info else "pass" if check["passed"] else "FAIL"
         assert listed[name][3] == verdict, name
-        assert float(listed[name][1]) == pytest.approx(check["value"], rel=1e-3) or check["value"] in (True, False)
+        value = check["value"]
+        if isinstance(value, bool) or value is None:                          # fell, replay_completed; null
+            assert listed[name][1] == {True: "true", False: "false", None: "null"}[value], name
+        else:
+            assert float(listed[name][1]) == pytest.approx(value, rel=1e-3), name
+    assert listed["contact_friction_max"][3] == "info"
     realism = json.loads((push_run / "result.json").read_text())["realism"]
     assert {row[0] for row in page.rows["realism"]} == set(realism)
 

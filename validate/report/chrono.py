@@ -89,7 +89,7 @@ def _objects(loads) -> dict[str, list]:
 def chronophotograph(motion, path: Path, layout: str = "spread") -> None:
     """Draw ``frames.png`` of a motion (module docstring); ``layout`` ``spread`` or ``overlay``."""
     from pipeline.kinematics import Kinematics
-    from validate.report.figures import _save, require_matplotlib
+    from validate.report.mpl import require_matplotlib, save_figure
 
     if layout not in ("spread", "overlay"):
         raise ValueError(f"layout: expected spread or overlay, got {layout}")
@@ -206,7 +206,7 @@ def chronophotograph(motion, path: Path, layout: str = "spread") -> None:
     fig.suptitle(f"{sc.name}: {len(frames)} frames over {motion.total_time:.2f} s, {how}; slope {sc.slope:.2f} rad; "
                  f"loads: {describe_loads(sc.loads)}", fontsize=9)
     fig.tight_layout(rect=(0, 0.04, 1, 0.97))
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _arrow(ax, start, vector, colour) -> None:

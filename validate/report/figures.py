@@ -13,19 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-
-
-def require_matplotlib():
-    """The pyplot module with the file-only Agg backend, or a one-line InputError."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise InputError("matplotlib", "", "not installed: plots need the optional extra, "
-                         "pip install 'gaitzmp[plot]'") from None
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
+from validate.report.mpl import require_matplotlib
+from validate.report.mpl import save_figure as _save
 
 
 def _ground_frame(slope: float):
@@ -187,19 +176,3 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
 
     written.append(write_html(d, motion.result, validation, list(written)))
     return written
-
-
-def _save(fig, path: Path) -> None:
-    """Write a figure atomically (``pipeline.atomic``)."""
-    import io
-
-    import matplotlib.pyplot as plt
-
-    from pipeline.atomic import atomic_write_bytes
-
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())

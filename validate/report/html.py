@@ -31,13 +31,14 @@ pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; 
 
 
 def _num(value, digits: int = 4) -> str:
+    """Plain text of a value (escape it where it enters the page)."""
     if value is None:
         return "null"
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, (int, float)):
         return f"{value:.{digits}g}"
-    return escape(str(value))
+    return str(value)
 
 
 def _table(header: list[str], rows: list[list[str]], cls: str = "") -> str:
@@ -51,8 +52,9 @@ def _td(text: str, cls: str = "") -> str:
     return f'<td class="{cls}">{text}</td>' if cls else f"<td>{text}</td>"
 
 
-def _verdict(passed) -> str:
-    if passed is None:
+def _verdict(passed, info: bool = False) -> str:
+    """pass / FAIL, or info for a figure with no limit (``passed`` None, or ``info``)."""
+    if passed is None or info:
         return _td("info", "info")
     return _td("pass", "pass") if passed else _td("FAIL", "fail")
 
@@ -88,32 +90,35 @@ def _solve_section(result: dict) -> str:
     for name, value in (result.get("violations") or {}).items():
         t = tol.get(name)
         ok = None if t is None or value is None else value <= t
-        vrows.append([_td(escape(name)), _td(_num(value), "num"), _td(_num(t), "num"), _td(escape(units.get(name, ""))),
-                      _verdict(ok)])
+        vrows.append([_td(escape(name)), _td(escape(_num(value)), "num"), _td(escape(_num(t)), "num"),
+                      _td(escape(units.get(name, ""))), _verdict(ok)])
     out += "<h3>Constraint violations</h3>" + _table(["constraint", "violation", "tolerance", "unit", ""], vrows)
     names, durations = result.get("stage_names") or [], result.get("stage_durations_s") or []
     out += "<h3>Stages and steps</h3>" + _table(
-        ["stage"] + [f"{j}: {escape(n)}" for j, n in enumerate(names)],
-        [[_td("duration s")] + [_td(_num(v, 3), "num") for v in durations]])
+        ["stage"] + [f"{j}: {n}" for j, n in enumerate(names)],
+        [[_td("duration s")] + [_td(escape(_num(v, 3)), "num") for v in durations]])
     steps = result.get("step_lengths_m") or []
     out += _table(["step"] + [str(i + 1) for i in range(len(steps))],
-                  [[_td("length m")] + [_td(_num(v, 3), "num") for v in steps]])
+                  [[_td("length m")] + [_td(escape(_num(v, 3)), "num") for v in steps]])
     peaks = result.get("peak_torque_Nm") or {}
-    out += "<h3>Peak joint torques</h3>" + _table(list(peaks), [[_td(_num(v, 4), "num") for v in peaks.values()]])
+    out += "<h3>Peak joint torques</h3>" + _table(list(peaks), [[_td(escape(_num(v, 4)), "num")
+                                                                  for v in peaks.values()]])
     objects = result.get("objects") or []
     if objects:
         keys = ["name", "mass_kg", "points", "weight_N", "inertial_force_peak_N", "inertial_force_rms_N",
                 "zmp_shift_peak_m", "zmp_shift_rms_m"]
-        out += "<h3>Carried objects</h3>" + _table(keys, [[_td(escape(" + ".join(o[k])) if k == "points" else
-                                                          _num(o.get(k))) for k in keys] for o in objects])
+        out += "<h3>Carried objects</h3>" + _table(keys, [[_td(escape(" + ".join(o[k]) if k == "points" else
+                                                                 _num(o.get(k)))) for k in keys] for o in objects])
     return out
 
 
 def _validation_section(validation: dict | None) -> str:
     if validation is None:
         return "<h2>Validation in MuJoCo</h2><p>Not validated: run <code>gaitzmp validate DIR</code>.</p>"
-    rows = [[_td(escape(name)), _td(_num(c.get("value")), "num"), _td(_num(c.get("threshold")), "num"),
-             _verdict(c.get("passed"))] for name, c in (validation.get("checks") or {}).items()]
+    # a null threshold (strict JSON for no limit) is an information check, whatever its ``passed``
+    rows = [[_td(escape(name)), _td(escape(_num(c.get("value"))), "num"),
+             _td(escape(_num(c.get("threshold"))), "num"), _verdict(c.get("passed"), c.get("threshold") is None)]
+            for name, c in (validation.get("checks") or {}).items()]
     verdict = '<span class="pass">passed</span>' if validation.get("passed") else '<span class="fail">FAILED</span>'
     return (f"<h2>Validation in MuJoCo: {verdict}</h2>"
             + _table(["check", "value", "threshold", "result"], rows, "checks"))
@@ -127,7 +132,7 @@ def _realism_section(figures: dict | None) -> str:
         band = "" if f.get("range") is None else f"[{_num(f['range'][0])}, {_num(f['range'][1])}]"
         outside = f.get("outside")
         verdict = _td("", "info") if outside is None else (_td("outside", "fail") if outside else _td("inside", "pass"))
-        rows.append([_td(escape(name)), _td(_num(f.get("value")), "num"), _td(escape(str(f.get("unit", "")))),
+        rows.append([_td(escape(name)), _td(escape(_num(f.get("value"))), "num"), _td(escape(str(f.get("unit", "")))),
                      _td(escape(band)), verdict, _td(escape(str(f.get("source", ""))))])
     return ("<h2>Realism against normative bands</h2>"
             + _table(["figure", "value", "unit", "band", "", "source"], rows, "realism"))

@@ -87,6 +87,7 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.azimuth, camera.elevation, camera.distance = 90.0, -8.0, 3.6
+    camera.distance *= big_h / height              # the larger frame at the same scale: the crop is not a zoom
     tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
     stats = []
     try:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from validate.report.figures import _save, require_matplotlib
+from validate.report.mpl import require_matplotlib, save_figure
 
 STATUS_COLOURS = {"passed": "#2ca02c", "converged": "#ff7f0e", "infeasible": "#d62728", "iteration_limit": "#9467bd",
                   "failed": "#8c564b", "timeout": "#e377c2", "error": "#7f7f7f", "lost": "#bcbd22",
@@ -103,7 +103,7 @@ def _lines(sweep: dict, rows: list[dict], axis: str | None, path: Path) -> None:
     passed = sum(bool(r.get("passed")) for r in rows)
     fig.suptitle(f"sweep {sweep['name']}: {passed} of {len(rows)} points passed (red: not passed)")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def _map(sweep: dict, rows: list[dict], path: Path) -> None:
@@ -139,4 +139,4 @@ def _map(sweep: dict, rows: list[dict], path: Path) -> None:
         ax.set_ylabel(a)
     fig.suptitle(f"sweep {sweep['name']}")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
