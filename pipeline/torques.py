@@ -51,8 +51,10 @@ class JointTorques:
 MIN_GAP_M = 1e-9
 
 
-#: The optimizer's share saturates this far outside [0, 1] (``leading_share`` with ``clip=False``).
-SHARE_SATURATION = 0.5
+#: The optimizer's share saturates this far outside [0, 1] (``leading_share`` with ``clip=False``).  Chosen by
+#: measurement over the five built-ins (iterations, default settings): 0.5 took 535 in all (walk 144, push-250
+#: 85), 2 took 460 (walk 116, push-250 70), no saturation 466; every one converged with each.
+SHARE_SATURATION = 2.0
 
 
 def leading_share(x_zmp, x_trailing, x_leading, clip: bool = True) -> np.ndarray:
