@@ -46,10 +46,15 @@ NOT_RUN = "not run"
 POLL_S = 0.2
 #: The local cluster's settings: a point whose worker dies is retried once (the scheduler counts the deaths
 #: of the workers running it); no statistical profiler in the workers (its stack sampling, every 10 ms, took
-#: the GIL from the solve: a point's optimization ran 1.6 x slower in a worker than in a plain process).
+#: the GIL from the solve: a point's optimization ran 1.6 x slower in a worker than in a plain process); and
+#: glibc's malloc left to tune itself: Dask's nannies set ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers, which
+#: fixes the mmap threshold at 128 KiB, so that every array of a solve's derivatives above it (most of them) is
+#: mapped and unmapped on every evaluation: push-250's solve took 3.2-3.35 s in a worker against 2.4-2.6 s
+#: without it (2.24 s in a plain process).
 LOCAL_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False,
                         "distributed.worker.memory.monitor-interval": "1s",
-                        "distributed.admin.system-monitor.interval": "2s", "distributed.admin.tick.interval": "200ms"}
+                        "distributed.admin.system-monitor.interval": "2s", "distributed.admin.tick.interval": "200ms",
+                        "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 @dataclass(frozen=True)
