@@ -6,8 +6,12 @@ cluster start-up and shut-down included: once with ``--serial`` (the points
 one after the other in one process: the baseline) and once on the default
 ``LocalCluster`` (one single-threaded worker per core).  Prints each run,
 the medians and the ratio serial / cluster, and whether every point
-converged and validated.  Run: ``python benchmarks/bench_sweep.py
-[--repeats N] [--points N]``.
+converged and validated.  Then the machine's own ceiling, with no Dask: the
+same single-threaded push-250 solve in one process, then in two processes
+at once (medians of ``--repeats``); ``2 x one / two at once`` is the most
+two workers can gain here (shared caches, memory bandwidth, a hypervisor's
+cores), and the sweep's ratio is printed as a fraction of it.  Run:
+``python benchmarks/bench_sweep.py [--repeats N] [--points N]``.
 """
 
 from __future__ import annotations
@@ -40,6 +44,32 @@ def run(path: Path, out: Path, extra: list[str]) -> tuple[float, list[dict], int
     return wall, rows, proc.returncode
 
 
+#: One single-threaded push-250 optimization in a fresh process (the ceiling's unit of work).
+SOLVE = """
+from threadpoolctl import threadpool_limits
+import numpy, scipy.linalg, cyipopt
+with threadpool_limits(1):
+    from pipeline.predict import predict
+    from pipeline.scenario import load_scenario
+    predict(load_scenario("push-250"))
+"""
+
+
+def ceiling(repeats: int) -> tuple[float, float]:
+    """Median wall s of one solve process alone and of two such processes started together."""
+    alone, pair = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", SOLVE], check=True)
+        alone.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        procs = [subprocess.Popen([sys.executable, "-c", SOLVE]) for _ in range(2)]
+        for p in procs:
+            p.wait()
+        pair.append(time.perf_counter() - t0)
+    return statistics.median(alone), statistics.median(pair)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1, help="runs of each mode (the median is printed)")
@@ -63,6 +93,10 @@ def main() -> None:
         serial, cluster = (statistics.median(times[m]) for m in ("serial", "cluster"))
         print(f"median wall s: serial {serial:.1f}, cluster {cluster:.1f}; ratio {serial / cluster:.2f}x "
               f"({args.points} points)")
+    alone, pair = ceiling(max(3, args.repeats))
+    limit = 2.0 * alone / pair
+    print(f"ceiling without Dask: one solve process {alone:.2f} s, two at once {pair:.2f} s: at most {limit:.2f}x "
+          f"from two workers; the sweep reached {serial / cluster / limit:.0%} of it")
 
 
 if __name__ == "__main__":

@@ -312,3 +312,20 @@ def test_the_version_is_printed(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--version"])
     assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"gaitzmp {version('gaitzmp')}"
+
+
+def _worker_environment():
+    return {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")}
+
+
+@pytest.mark.slow
+def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning():
+    """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
+    unset, and keep Dask's one-thread BLAS variables."""
+    from pipeline.app.sweep import _client
+
+    if "MALLOC_TRIM_THRESHOLD_" in os.environ:
+        pytest.skip("MALLOC_TRIM_THRESHOLD_ is set in this process: the workers inherit it")
+    with _client(None, None, 1) as client:
+        env = client.submit(_worker_environment, pure=False).result()
+    assert env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}
