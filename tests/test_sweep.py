@@ -319,13 +319,13 @@ def _worker_environment():
 
 
 @pytest.mark.slow
-def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning():
+def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch):
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
-    unset, and keep Dask's one-thread BLAS variables."""
+    unset, and keep Dask's one-thread BLAS variables.  (A nanny sets its variables in its own process too, so
+    an earlier default cluster in this test session left it here: removed first, or the workers inherit it.)"""
     from pipeline.app.sweep import _client
 
-    if "MALLOC_TRIM_THRESHOLD_" in os.environ:
-        pytest.skip("MALLOC_TRIM_THRESHOLD_ is set in this process: the workers inherit it")
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     with _client(None, None, 1) as client:
         env = client.submit(_worker_environment, pure=False).result()
     assert env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}

@@ -19,3 +19,6 @@ boundary:
 boundary_states: {start: rest, end: rest}   # standing at the table, then standing at the delivery point
 samples_per_stage: 10
 optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}
+# Within the body's strength at every instant: with the box's inertia the plan otherwise used 1.02 x the
+# ankle's strength in mid-walk and 1.11 x the shoulder's at the delivery, at arm's length (README, Human motion).
+formulation: {strength_limit: 1.0}
