@@ -64,12 +64,13 @@ MAX_SLOPE_RAD = 1.2
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
 
 
-def check_name(r: Reader, value: object, field: str) -> str:
-    """A scenario or sweep name: letters, digits, ``.``, ``_``, ``-``, not starting with a dot (InputError)."""
+def check_name(r: Reader, value: object, field: str, names: str = "the output directory") -> str:
+    """A scenario, sweep or object name: letters, digits, ``.``, ``_``, ``-``, not starting with a dot
+    (InputError); ``names`` says what it names, for the message."""
     if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
         shown = printable(value) if isinstance(value, str) and 0 < len(value) <= 40 else describe(value)
         raise r.fail(field, f"expected a name of letters, digits, '.', '_' and '-' (at most 128, not starting "
-                     f"with a dot; it names the output directory), got {shown}")
+                     f"with a dot; it names {names}), got {shown}")
     return value
 
 
@@ -264,10 +265,11 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
         force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
         moment = r.number(d.get("moment", 0.0), f"{f}.moment")
         return (AppliedLoad(point=point, force=force, moment=moment),)
-    for key in ("force", "moment"):
-        if key in d:
-            raise r.fail(f"{f}.{key}", "expected mass or force, not both (an object's weight follows from "
-                         "its mass)")
+    if "force" in d:
+        raise r.fail(f"{f}.force", "expected mass or force, not both (an object's weight follows from its mass)")
+    if "moment" in d:
+        raise r.fail(f"{f}.moment", "a carried object (a load with a mass) takes no moment: its weight and "
+                     "inertia follow from its mass and the points that hold it")
     mass = r.number(d["mass"], f"{f}.mass", 0.0, MASS_RANGE_KG[1], low_open=True)
     if "points" in d:
         items = r.sequence(d["points"], f"{f}.points", min_length=1)
@@ -276,7 +278,7 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
             raise r.fail(f"{f}.points", f"expected distinct points, got {list(points)}")
     else:
         points = (r.string(d["point"], f"{f}.point", list(body.point_names)),)
-    name = check_name(r, d["name"], f"{f}.name") if "name" in d else f"object{i}"
+    name = check_name(r, d["name"], f"{f}.name", "the object's bodies in the MJCF") if "name" in d else f"object{i}"
     return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name)
                  for p in points)
 

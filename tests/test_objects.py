@@ -188,6 +188,7 @@ def test_a_scenario_object_is_shared_between_its_points():
 
 @pytest.mark.parametrize("load,field,words", [
     ({"point": "r_hand", "mass": 5.0, "force": [0.0, -50.0]}, "loads[0].force", "mass or force"),
+    ({"point": "r_hand", "mass": 5.0, "moment": 2.0}, "loads[0].moment", "no moment"),
     ({"points": ["r_hand"], "point": "r_hand", "mass": 5.0}, "loads[0]", "not both"),
     ({"mass": 5.0}, "loads[0]", "neither"),
     ({"points": ["r_hand", "r_hand"], "mass": 5.0}, "loads[0].points", "distinct"),
