@@ -39,3 +39,30 @@ def random_state(rng: np.random.Generator, n: int, body) -> tuple[np.ndarray, np
 @pytest.fixture(scope="session")
 def default_scenario_fx():
     return default_scenario()
+
+
+def mujoco_joint_torques(model, body, q, qd, qdd, loads, trailing: str, leading: str) -> np.ndarray:
+    """MuJoCo's generalized forces (n, 13), pipeline order, at states (q, qd, qdd) minus the ground wrench put
+    on the sites ``trailing`` and ``leading`` split where its ZMP lies (the replay's rule), contacts off."""
+    import mujoco
+
+    from validate.inverse import generalized_force_needed
+    from validate.mjcf import qpos_index
+    from validate.replay import _ground_share
+
+    data = mujoco.MjData(model)
+    idx = qpos_index(model, body)
+    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
+    saved = model.opt.disableflags
+    model.opt.disableflags = saved | mujoco.mjtDisableBit.mjDSBL_CONTACT
+    jacp = np.zeros((3, model.nv))
+    out = np.zeros((len(q), body.n_coordinates))
+    try:
+        for k in range(len(q)):
+            need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
+            g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site(trailing).id,
+                              model.site(leading).id, jacp)
+            out[k] = (need - g)[idx]
+    finally:
+        model.opt.disableflags = saved
+    return out

@@ -33,10 +33,9 @@ from pipeline.kinematics import Kinematics
 from pipeline.scenario import default_scenario, load_scenario, parse_scenario
 from pipeline.torques import joint_torques
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector, object_effects, weights_of
-from tests.conftest import random_state
-from validate.inverse import generalized_force_needed, inverse_zmp
-from validate.mjcf import build_model, qpos_index, write_mjcf
-from validate.replay import _ground_share
+from tests.conftest import mujoco_joint_torques, random_state
+from validate.inverse import inverse_zmp
+from validate.mjcf import build_model, write_mjcf
 
 HANDS = ("r_hand", "l_hand")
 
@@ -125,18 +124,10 @@ def test_zmp_and_torques_with_a_welded_object_match_mujoco(seed, tmp_path):
     np.testing.assert_allclose(ours.normal, theirs.force[:, 1], rtol=1e-10, atol=1e-8)
     np.testing.assert_allclose(ours.tangential, theirs.force[:, 0], rtol=1e-10, atol=1e-8)
     tau = joint_torques(kin, zmp_model, q, qd, qdd, ["r_heel"] * len(q), ["l_toe"] * len(q)).torque
-    data = mujoco.MjData(model)
-    idx = qpos_index(model, body)
-    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    jacp = np.zeros((3, model.nv))
+    theirs = mujoco_joint_torques(model, body, q, qd, qdd, loads, "r_heel", "l_toe")
     act = body.actuated_index
     for k in range(len(q)):
-        need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
-        g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site("r_heel").id,
-                          model.site("l_toe").id, jacp)
-        mine = (need - g)[idx]
-        np.testing.assert_allclose(tau[k, act], mine[act], rtol=0, atol=1e-7 * max(1.0, np.abs(mine).max()))
+        np.testing.assert_allclose(tau[k, act], theirs[k, act], rtol=0, atol=1e-7 * max(1.0, np.abs(theirs[k]).max()))
 
 
 def test_a_model_without_the_object_breaks_parity(body):

@@ -96,15 +96,9 @@ def test_torques_with_moments_and_loads_anywhere_agree_with_mujoco(body):
     q, qd, qdd = random_state(np.random.default_rng(5), 12, body)
     kin = Kinematics(body)
     ours = joint_torques(kin, ZMPModel(kin, gravity_vector(0.2), loads), q, qd, qdd, ["r_heel"] * 12, ["l_toe"] * 12)
-    data = mujoco.MjData(model)
-    idx = qpos_index(model, body)
-    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    jacp = np.zeros((3, model.nv))
+    from tests.conftest import mujoco_joint_torques
+
+    theirs = mujoco_joint_torques(model, body, q, qd, qdd, loads, "r_heel", "l_toe")
     act = body.actuated_index
     for k in range(12):
-        need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
-        g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site("r_heel").id,
-                          model.site("l_toe").id, jacp)
-        theirs = (need - g)[idx]
-        assert np.allclose(ours.torque[k, act], theirs[act], atol=1e-5 * max(1.0, np.abs(theirs[act]).max()))
+        assert np.allclose(ours.torque[k, act], theirs[k, act], atol=1e-5 * max(1.0, np.abs(theirs[k, act]).max()))
