@@ -41,9 +41,10 @@ def default_scenario_fx():
     return default_scenario()
 
 
-def mujoco_joint_torques(model, body, q, qd, qdd, loads, trailing: str, leading: str) -> np.ndarray:
+def mujoco_joint_torques(model, body, q, qd, qdd, loads, trailing, leading) -> np.ndarray:
     """MuJoCo's generalized forces (n, 13), pipeline order, at states (q, qd, qdd) minus the ground wrench put
-    on the sites ``trailing`` and ``leading`` split where its ZMP lies (the replay's rule), contacts off."""
+    on the sites ``trailing`` and ``leading`` (names, or one name per state) split where its ZMP lies (the
+    replay's rule), contacts off."""
     import mujoco
 
     from validate.inverse import generalized_force_needed
@@ -57,11 +58,12 @@ def mujoco_joint_torques(model, body, q, qd, qdd, loads, trailing: str, leading:
     model.opt.disableflags = saved | mujoco.mjtDisableBit.mjDSBL_CONTACT
     jacp = np.zeros((3, model.nv))
     out = np.zeros((len(q), body.n_coordinates))
+    trailing, leading = ([names] * len(q) if isinstance(names, str) else list(names) for names in (trailing, leading))
     try:
         for k in range(len(q)):
             need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], loads)
-            g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site(trailing).id,
-                              model.site(leading).id, jacp)
+            g = _ground_share(model, data, need, root, q[k, 0], q[k, 1], model.site(trailing[k]).id,
+                              model.site(leading[k]).id, jacp)
             out[k] = (need - g)[idx]
     finally:
         model.opt.disableflags = saved

@@ -4,42 +4,26 @@ from __future__ import annotations
 
 import csv
 
-import mujoco
 import numpy as np
 import pytest
 
 from pipeline.torques import joint_torques, leading_share
 from tests.optimized import optimized
-from validate.inverse import generalized_force_needed
-from validate.mjcf import qpos_index, write_run
+from validate.mjcf import write_run
 from validate.plan import load_plan
-from validate.replay import _ground_share
 
 pytestmark = pytest.mark.slow           # optimizes whole scenarios (see pyproject markers)
 
 
 def _mujoco_torques(plan, t):
     """mj_inverse at the plan's states minus the ground wrench on the stage's two points (the replay's split)."""
+    from tests.conftest import mujoco_joint_torques
+
     q, qd, qdd = plan.state(t)
-    model = plan.model
-    data = mujoco.MjData(model)
-    body = plan.body
-    idx = qpos_index(model, body)
-    root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
-    saved = model.opt.disableflags
-    model.opt.disableflags = saved | mujoco.mjtDisableBit.mjDSBL_CONTACT
-    jacp = np.zeros((3, model.nv))
-    out = np.zeros((len(t), body.n_coordinates))
-    stage = plan.stage_at(t)
-    try:
-        for k in range(len(t)):
-            st = plan.stages[stage[k]]
-            need = generalized_force_needed(model, data, idx, q[k], qd[k], qdd[k], plan.scenario.loads)
-            a, b = (model.site(body.foot_points[p]).id for p in (st.trailing, st.leading))
-            out[k] = (need - _ground_share(model, data, need, root, q[k, 0], q[k, 1], a, b, jacp))[idx]
-    finally:
-        model.opt.disableflags = saved
-    return out
+    stages = [plan.stages[j] for j in plan.stage_at(t)]
+    feet = plan.body.foot_points
+    return mujoco_joint_torques(plan.model, plan.body, q, qd, qdd, plan.scenario.loads,
+                                [feet[st.trailing] for st in stages], [feet[st.leading] for st in stages])
 
 
 @pytest.mark.parametrize("name", ["walk", "push-250", "climb-0.5", "pickup-250"])
