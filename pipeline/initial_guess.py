@@ -328,7 +328,7 @@ class Template:
         return (1 - u) * np.array([start.x, start.y]) + u * np.array([end.x, end.y])
 
     def _static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Static ZMP, CoM and pelvis x of the template poses at ``times`` [m]."""
+        """Static ZMP [m], CoM [m] and pelvis x [m] of the template poses at ``times``."""
         q = np.array([self.pose(t) for t in times])
         zero = np.zeros_like(q)
         zmp = self.zmp_model.evaluate(q, zero, zero).x
@@ -376,8 +376,7 @@ class Template:
         t = np.linspace(0.0, self.times[-1], n + 1)
         dt = t[1] - t[0]
         zmp, com, pelvis = self._static(t)
-        q = np.array([self.pose(s) for s in t])
-        height = float(np.mean(self.kin.center_of_mass(q)[:, 1]))
+        height = float(np.mean(com[:, 1]))                # the same poses' CoM height (computed twice before)
         g = float(-self.zmp_model.gravity[1])
         delta = zmp - com[:, 0]                      # static ZMP relative to the CoM
         p = self._zmp_reference(t) - delta
