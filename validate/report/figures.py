@@ -91,14 +91,19 @@ def series_figure(motion, t, columns: dict[str, np.ndarray], ylabel: str, title:
     for ax, name in zip(axes.ravel()[: len(names)], names, strict=True):
         _stage_shading(ax, motion)
         ax.plot(t, columns[name], lw=1.0)
-        ax.set_title(name, fontsize=8, pad=10)
+        ax.set_title(name, fontsize=8, pad=13)
         ax.tick_params(labelsize=7)
     for ax in axes.ravel()[len(names):]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]", fontsize=8)
+    for col in range(ncol):                       # the time axis under the last panel of every column
+        last = max((r for r in range(nrow) if r * ncol + col < len(names)), default=None)
+        if last is not None:
+            axes[last, col].tick_params(labelbottom=True)
+            axes[last, col].set_xlabel("t [s]", fontsize=8)
     fig.suptitle(f"{title} ({ylabel})", fontsize=10)
-    fig.tight_layout()
+    # fixed margins: tight_layout measured every tick label of every panel, 1.1 s a figure of this kind
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.5 / (2.2 * nrow), top=1.0 - 0.75 / (2.2 * nrow),
+                        hspace=0.85, wspace=0.18)
     _save(fig, path)
 
 
