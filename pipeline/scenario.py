@@ -136,9 +136,9 @@ def builtin_names() -> list[str]:
 def scenario_path(name_or_path: str) -> Path:
     """A built-in scenario name or a path to a YAML file."""
     candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
         return candidate
-    if name_or_path in builtin_names():
+    if name_or_path in builtin_names():            # a built-in's name, even beside a directory of that name
         return Path(str(resources.files("models").joinpath("scenarios", f"{name_or_path}.yaml")))
     raise InputError(name_or_path, "", "no such scenario file or built-in scenario; built-in: "
                      + ", ".join(builtin_names()))

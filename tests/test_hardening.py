@@ -132,3 +132,12 @@ def test_a_body_model_without_strength_is_an_input_error_once_effort_is_on(tmp_p
     from pipeline.predict import build_problem
     build_problem(parse_scenario({**yaml.safe_load(path.read_text()), "formulation": {"effort_weight": 0.0}},
                                  str(path)))                        # builds without strength
+
+
+def test_a_built_in_name_beside_a_directory_of_that_name_is_the_built_in(tmp_path, monkeypatch):
+    """``gaitzmp run walk -o walk`` then ``gaitzmp optimize walk``: the second must not read the directory."""
+    from pipeline.scenario import load_scenario
+
+    (tmp_path / "walk").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("walk").name == "walk"
