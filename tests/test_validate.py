@@ -259,3 +259,24 @@ def test_written_files_get_the_permissions_open_would_give(tmp_path):
         assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == 0o640
     finally:
         os.umask(saved)
+
+
+def test_a_carried_object_must_be_in_the_model_the_plan_is_validated_in(tmp_path, capsys):
+    """pickup-250's box is a body of model.xml: a model built without it (the object left out, or replaced by
+    its weight as a force) is refused with the loads named, before any replay."""
+    from dataclasses import replace
+
+    from pipeline.cli import main
+    from pipeline.zmp import weights_of
+
+    run = tmp_path / "pickup"
+    write_run(optimized("pickup-250"), run)
+    model = load_plan(run).model
+    assert {model.body(i).name for i in range(model.nbody)} >= {"box_r_hand", "box_l_hand"}
+    scenario = load_plan(run).scenario
+    for other in (replace(scenario, loads=()),
+                  replace(scenario, loads=weights_of(scenario.loads, np.array([0.0, -9.81])))):
+        write_mjcf(other.body(), other, run / "model.xml")
+        assert main(["validate", str(run)]) == 2
+        err = capsys.readouterr().err
+        assert "loads" in err and err.count("\n") == 1, err
