@@ -329,3 +329,17 @@ def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch)
     with _client(None, None, 1) as client:
         env = client.submit(_worker_environment, pure=False).result()
     assert env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}
+
+
+def test_a_row_carries_each_object_s_inertial_force():
+    from pipeline.app.sweeptable import summary_row
+    from pipeline.scenario import load_scenario
+
+    summary = {"status": "converged", "converged": True, "message": "", "strategy": {"name": "direct"},
+               "iterations": 9, "wall_time_s": 1.0, "cost": 0.5, "max_violation": 0.0, "total_time_s": 2.6,
+               "stage_durations_s": [1.3, 1.3], "step_lengths_m": [0.5],
+               "objects": [{"name": "box", "mass_kg": 25.5, "inertial_force_peak_N": 224.0,
+                            "inertial_force_rms_N": 90.0, "zmp_shift_peak_m": 0.1}]}
+    row = summary_row(summary, load_scenario("pickup-250"))
+    assert row["object.box.mass_kg"] == 25.5 and row["object.box.inertial_force_peak_N"] == 224.0
+    assert row["object.box.inertial_force_rms_N"] == 90.0 and row["object.box.zmp_shift_peak_m"] == 0.1

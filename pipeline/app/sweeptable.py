@@ -14,7 +14,8 @@ from pipeline.body import STANDARD_GRAVITY
 
 
 def summary_row(summary: dict, scenario) -> dict:
-    """A point's figures from result.json's data: solve, stages, steps, peak torques, lean, ground forces."""
+    """A point's figures from result.json's data: solve, stages, steps, peak torques, lean, ground forces,
+    carried objects' inertial forces."""
     realism = summary.get("realism", {})
     between = summary.get("between_samples", {})
     torques = summary.get("peak_torque_Nm", {})
@@ -38,6 +39,9 @@ def summary_row(summary: dict, scenario) -> dict:
     row["normal_force_min_N"] = None if bw is None else bw * scenario.mass * STANDARD_GRAVITY
     row["friction_used"] = between.get("friction_ratio_max")
     row["ground_friction"] = scenario.friction
+    for obj in summary.get("objects", []):          # carried objects (pipeline.zmp.object_effects)
+        for key in ("mass_kg", "inertial_force_peak_N", "inertial_force_rms_N", "zmp_shift_peak_m"):
+            row[f"object.{obj['name']}.{key}"] = obj[key]
     return row
 
 
