@@ -6,10 +6,12 @@ cluster start-up and shut-down included: once with ``--serial`` (the points
 one after the other in one process: the baseline) and once on the default
 ``LocalCluster`` (one single-threaded worker per core).  Prints each run,
 the medians and the ratio serial / cluster, and whether every point
-converged and validated.  Then the machine's own ceiling, with no Dask: the
-same single-threaded push-250 solve in one process, then in two processes
-at once (medians of ``--repeats``); ``2 x one / two at once`` is the most
-two workers can gain here (shared caches, memory bandwidth, a hypervisor's
+converged and validated.  Then the machine's own ceiling, with no Dask: one
+sweep point's whole work (push-250 optimized, validated, its figures drawn)
+in one process as ``--serial`` runs it, then in two processes at once with
+BLAS at one thread each as the workers run it (medians of ``max(3,
+--repeats)`` alternating runs); ``2 x one / two at once`` is the most two
+workers can gain here (shared caches, memory bandwidth, a hypervisor's
 cores), and the sweep's ratio is printed as a fraction of it.  Run:
 ``python benchmarks/bench_sweep.py [--repeats N] [--points N]``.
 """
@@ -44,26 +46,32 @@ def run(path: Path, out: Path, extra: list[str]) -> tuple[float, list[dict], int
     return wall, rows, proc.returncode
 
 
-#: One single-threaded push-250 optimization in a fresh process (the ceiling's unit of work).
-SOLVE = """
+#: One sweep point's work in a fresh process, through the library calls a point makes (optimize, validate,
+#: figures), with BLAS at one thread when ``ONE_THREAD`` (as in a worker) or left alone (as with --serial).
+POINT = """
+import sys, tempfile
 from threadpoolctl import threadpool_limits
 import numpy, scipy.linalg, cyipopt
-with threadpool_limits(1):
-    from pipeline.predict import predict
-    from pipeline.scenario import load_scenario
-    predict(load_scenario("push-250"))
+from pipeline.app.run import optimize_to, report_directory, validate_directory
+from pipeline.scenario import load_scenario
+with tempfile.TemporaryDirectory() as d, threadpool_limits(1 if sys.argv[1] == "1" else None):
+    optimize_to(load_scenario("push-250"), d)
+    validate_directory(d)
+    report_directory(d)
 """
 
 
 def ceiling(repeats: int) -> tuple[float, float]:
-    """Median wall s of one solve process alone and of two such processes started together."""
+    """Median wall s of one point process alone (BLAS as with --serial) and of two started together (BLAS at
+    one thread each, as in the workers), alternating."""
     alone, pair = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", SOLVE], check=True)
+        subprocess.run([sys.executable, "-c", POINT, "0"], check=True, capture_output=True)
         alone.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        procs = [subprocess.Popen([sys.executable, "-c", SOLVE]) for _ in range(2)]
+        procs = [subprocess.Popen([sys.executable, "-c", POINT, "1"], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL) for _ in range(2)]
         for p in procs:
             p.wait()
         pair.append(time.perf_counter() - t0)
@@ -95,7 +103,7 @@ def main() -> None:
               f"({args.points} points)")
     alone, pair = ceiling(max(3, args.repeats))
     limit = 2.0 * alone / pair
-    print(f"ceiling without Dask: one solve process {alone:.2f} s, two at once {pair:.2f} s: at most {limit:.2f}x "
+    print(f"ceiling without Dask: one point process {alone:.2f} s, two at once {pair:.2f} s: at most {limit:.2f}x "
           f"from two workers; the sweep reached {serial / cluster / limit:.0%} of it")
 
 

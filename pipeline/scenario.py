@@ -136,10 +136,13 @@ def builtin_names() -> list[str]:
 def scenario_path(name_or_path: str) -> Path:
     """A built-in scenario name or a path to a YAML file."""
     candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
-        return candidate
+    if candidate.suffix in (".yaml", ".yml") or (candidate.exists() and not candidate.is_dir()):
+        return candidate                             # a file, a pipe (<(...)) or /dev/stdin
     if name_or_path in builtin_names():            # a built-in's name, even beside a directory of that name
         return Path(str(resources.files("models").joinpath("scenarios", f"{name_or_path}.yaml")))
+    if candidate.is_dir():
+        raise InputError(name_or_path, "", "is a directory; expected a scenario YAML file or a built-in "
+                         "scenario: " + ", ".join(builtin_names()))
     raise InputError(name_or_path, "", "no such scenario file or built-in scenario; built-in: "
                      + ", ".join(builtin_names()))
 

@@ -168,12 +168,13 @@ class ZMPModel:
         return ZMPData(zmp, normal, tangential, dx, dnormal, dtangential)
 
 
-def weights_of(loads, gravity) -> tuple[AppliedLoad, ...]:
-    """The loads with every carried object replaced by its weight, a constant force ``m_o g`` at each holding
-    point: the force model of a carried object (what it was before issue 15), without its inertia."""
+def weights_of(loads, gravity, objects=None) -> tuple[AppliedLoad, ...]:
+    """The loads with every carried object (or those named in ``objects``) replaced by its weight, a constant
+    force ``m_o g`` at each holding point: the force model of a carried object (what it was before issue 15),
+    without its inertia."""
     g = np.asarray(gravity, float)
-    return tuple(AppliedLoad(ld.point, (float(ld.mass * g[0]), float(ld.mass * g[1])), 0.0) if ld.mass else ld
-                 for ld in loads)
+    return tuple(AppliedLoad(ld.point, (float(ld.mass * g[0]), float(ld.mass * g[1])), 0.0)
+                 if ld.mass and (objects is None or ld.object in objects) else ld for ld in loads)
 
 
 def object_effects(model: ZMPModel, q, qd, qdd, weights=None) -> list[dict]:
@@ -181,7 +182,8 @@ def object_effects(model: ZMPModel, q, qd, qdd, weights=None) -> list[dict]:
 
     Per object: its mass [kg], points, weight [N], the inertial force ``f_I = -sum m_s a_s`` over its shares
     (peak and RMS of its magnitude [N] over the samples, or the sample ``weights``), and the ZMP shift it
-    causes, ``x_ZMP(object) - x_ZMP(weight only)`` [m] (peak |.| and RMS; module docstring).
+    causes, ``x_ZMP(object) - x_ZMP(this object's weight only, the other loads as they are)`` [m] (peak |.| and
+    RMS; module docstring).
     """
     objects: dict[str, list[AppliedLoad]] = {}
     for ld in model.loads:
@@ -192,11 +194,12 @@ def object_effects(model: ZMPModel, q, qd, qdd, weights=None) -> list[dict]:
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
     w = np.ones(len(q)) if weights is None else np.asarray(weights, float)
     w = w / w.sum()
-    shift = model.evaluate(q, qd, qdd).x - ZMPModel(model.kin, model.gravity,
-                                                    weights_of(model.loads, model.gravity)).evaluate(q, qd, qdd).x
+    full = model.evaluate(q, qd, qdd).x
     acc = model.kin.evaluate(q, qd, qdd).acc
     out = []
     for name, shares in objects.items():
+        shift = full - ZMPModel(model.kin, model.gravity,
+                                weights_of(model.loads, model.gravity, {name})).evaluate(q, qd, qdd).x
         f = -sum(ld.mass * acc[:, model.kin.index[ld.point]] for ld in shares)             # (n, 2)
         mag = np.hypot(f[:, 0], f[:, 1])
         mass = float(sum(ld.mass for ld in shares))

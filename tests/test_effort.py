@@ -67,7 +67,7 @@ def test_effort_lowers_the_walks_hip_and_knee_torques():
 
 
 #: Built-ins whose peak hip, knee or ankle torque the cost alone does not keep within 3 N m/kg, and why.
-OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.6/2.9/4.0 N m/kg, 1.6-1.8 body weights on the trailing toe at "
+OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.7/3.0/4.0 N m/kg, 1.6-1.8 body weights on the trailing toe at "
                              "each double support's start; strength_limit: 1.0 finds one within 3.0 (README)"}
 
 

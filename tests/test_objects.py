@@ -204,3 +204,17 @@ def test_two_objects_may_not_share_a_name():
     doc["loads"].append({"name": "box", "point": "l_hand", "mass": 5.0})
     with pytest.raises(InputError, match=r"s.yaml: loads\[1\].name: .*box"):
         parse_scenario(doc, "s.yaml")
+
+
+def test_each_object_s_zmp_shift_is_its_own(body):
+    """Two objects: each one's shift replaces that object alone by its weight; a motionless object shifts
+    nothing even while the other one accelerates."""
+    kin = Kinematics(body)
+    loads = (AppliedLoad("r_hand", (0.0, 0.0), 0.0, 10.0, "bag"), AppliedLoad("shoulder", (0.0, 0.0), 0.0, 8.0, "pack"))
+    q, _, _ = random_state(np.random.default_rng(15), 6, body)
+    qd, qdd = np.zeros_like(q), np.zeros_like(q)
+    qdd[:, body.coordinate_index("r_shoulder")] = 20.0            # only the right arm (the bag's hand) accelerates
+    bag, pack = object_effects(ZMPModel(kin, gravity_vector(0.0), loads), q, qd, qdd)
+    assert bag["name"] == "bag" and bag["zmp_shift_peak_m"] > 1e-3 and bag["inertial_force_peak_N"] > 1.0
+    assert pack["inertial_force_peak_N"] == pytest.approx(0.0, abs=1e-9)
+    assert pack["zmp_shift_peak_m"] == pytest.approx(0.0, abs=1e-12)

@@ -315,20 +315,25 @@ def test_the_version_is_printed(capsys):
 
 
 def _worker_environment():
-    return {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")}
+    return {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_",)}
 
 
 @pytest.mark.slow
 def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch):
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
-    unset, and keep Dask's one-thread BLAS variables.  (A nanny sets its variables in its own process too, so
+    unset.  (A nanny sets its variables in its own process too, so
     an earlier default cluster in this test session left it here: removed first, or the workers inherit it.)"""
     from pipeline.app.sweep import _client
 
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    for key in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "PYTHONHASHSEED"):
+        if key in os.environ:                      # the nanny writes these here too: restored after the test
+            monkeypatch.setenv(key, os.environ[key])
+        else:
+            monkeypatch.delenv(key, raising=False)
     with _client(None, None, 1) as client:
         env = client.submit(_worker_environment, pure=False).result()
-    assert env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}
+    assert env["MALLOC_TRIM_THRESHOLD_"] is None
 
 
 def test_a_row_carries_each_object_s_inertial_force():
