@@ -11,7 +11,7 @@ checks), and for failures the diagnosis.  Beside it, the static limits
 slopes for which a standing posture within the joint ranges keeps the static
 ZMP on a flat foot with the planning margins.
 
-Run: ``python benchmarks/bench_range.py`` (about 15 minutes on 2 cores), or
+Run: ``python benchmarks/bench_range.py`` (about 6 minutes on 2 cores), or
 ``--forces 0 250 500 --slopes 0.3`` for a part of it, ``--no-validate`` to
 skip MuJoCo.
 """
