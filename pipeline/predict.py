@@ -12,7 +12,7 @@ from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.ipopt_backend import KINEMATIC_MAX_GRADIENT
 from pipeline.scenario import Scenario
-from pipeline.solve import IterationRecord, SolveResult, solve
+from pipeline.solve import IterationRecord, SolveResult, deferred_sigint, solve
 from pipeline.statics import StaticBalance, scenario_balance
 
 
@@ -192,6 +192,18 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
             log=None, gradient_check: bool = False, perturbation: tuple[float, int] | None = None,
             start: tuple[np.ndarray, np.ndarray] | None = None, time_limit_s: float | None = None) -> Prediction:
+    """Optimize the motion of a scenario from its generic initial guess (``_predict``).
+
+    A SIGINT anywhere in it (between two solves too: ``pipeline.solve.deferred_sigint``) ends it with status
+    ``interrupted`` and the best point so far (the initial guess when no solve had begun).
+    """
+    with deferred_sigint():
+        return _predict(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s)
+
+
+def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None, log, gradient_check: bool,
+             perturbation: tuple[float, int] | None, start: tuple[np.ndarray, np.ndarray] | None,
+             time_limit_s: float | None) -> Prediction:
     """Optimize the motion of a scenario from its generic initial guess.
 
     Strategy ``direct``: phase 1 (``kinematic``) solves the stance, no-slip,

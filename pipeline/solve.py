@@ -9,6 +9,7 @@ cost) is kept, so an interrupted or failed run still returns it.
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import time
 from collections.abc import Callable
@@ -241,16 +242,53 @@ def solve(problem: Problem, x0: np.ndarray, backend: str = "ipopt", max_iteratio
                        log=tracker.records)
 
 
-def _catch_sigint(tracker: _Tracker):
-    """Turn SIGINT into a flag the backends poll (only in the main thread)."""
+class _Pending:
+    """A SIGINT that came between two solves of one prediction (``deferred_sigint``)."""
+
+    interrupted = False
+
+
+_PENDING = _Pending()
+
+
+@contextlib.contextmanager
+def deferred_sigint():
+    """Within it, a SIGINT between solves (building a problem, the statics check) is kept for the next solve,
+    which then stops at once with its start as its best point (status ``interrupted``), instead of
+    ending the whole prediction with nothing to keep.  Main thread only; elsewhere it does nothing."""
     import signal
     import threading
 
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _PENDING.interrupted = False
+
+    def handler(signum, frame):
+        _PENDING.interrupted = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _PENDING.interrupted = False
+
+
+def _catch_sigint(tracker: _Tracker):
+    """Turn SIGINT into a flag the backends poll (only in the main thread); a SIGINT kept by
+    ``deferred_sigint`` before this solve stops it at once."""
+    import signal
+    import threading
+
+    if _PENDING.interrupted:
+        tracker.interrupted = True
     if threading.current_thread() is not threading.main_thread():
         return None
 
     def handler(signum, frame):
         tracker.interrupted = True
+        _PENDING.interrupted = True
 
     return signal.signal(signal.SIGINT, handler)
 

@@ -134,6 +134,51 @@ def test_sigint_keeps_the_best_point_and_exits_130(tmp_path):
     assert (out / "solution.npz").is_file() and (out / "trajectory.csv").is_file()
 
 
+@pytest.mark.parametrize("when", ["building the problem", "between the two phases"])
+def test_a_sigint_between_solves_ends_the_prediction_with_its_best_point(when, monkeypatch):
+    """A SIGINT outside a solve (here: right after the problem is built, or after the kinematic phase) is kept
+    for the next solve, which stops at once: status interrupted, the best point so far, no KeyboardInterrupt.
+    (Before, it ended the command with exit 130 and no result files: the CI failure of
+    test_sigint_keeps_the_best_point_and_exits_130 when the signal came between two solves.)"""
+    import os
+    import signal
+
+    import pipeline.predict as P
+    from pipeline.scenario import parse_scenario
+
+    scenario = parse_scenario({"name": "short", "stepping": {"pattern": ["LDS", "LSS", "RDS"], "total_time": 0.8},
+                               "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}],
+                               "samples_per_stage": 4, "formulation": {"spans_per_stage": 2}}, "inline")
+    seen = {}
+    solve = P.solve
+
+    def solve_then_sigint(problem, x, **kw):
+        seen.setdefault("start", np.clip(x, *problem.bounds()))            # the first solve's start
+        res = solve(problem, x, **kw)
+        if when == "between the two phases" and "first" not in seen:
+            seen["first"] = res
+            os.kill(os.getpid(), signal.SIGINT)
+        return res
+    monkeypatch.setattr(P, "solve", solve_then_sigint)
+    if when == "building the problem":
+        build = P.build_problem
+
+        def build_then_sigint(sc):
+            out = build(sc)
+            os.kill(os.getpid(), signal.SIGINT)
+            return out
+        monkeypatch.setattr(P, "build_problem", build_then_sigint)
+    pred = P.predict(scenario)
+    assert pred.result.status.value == "interrupted"
+    if when == "building the problem":
+        # stopped at its first iterate: the start, as IPOPT took it (bound_push moves a start on a bound 0.01 in)
+        assert pred.result.iterations == 0 and np.abs(pred.result.x - seen["start"]).max() <= 0.0101
+    else:
+        assert seen["first"].status.value != "interrupted"      # the kinematic phase ran to its end
+        assert np.allclose(pred.result.x, seen["first"].x)       # its point is the best one kept
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored
+
+
 def test_same_scenario_gives_byte_identical_files(tmp_path, walk_run):
     _, first = walk_run
     assert main(["optimize", "walk", "-o", str(tmp_path), "--quiet"]) == 0
