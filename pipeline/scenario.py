@@ -47,7 +47,7 @@ from pathlib import Path
 from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
 from pipeline.errors import InputError
 from pipeline.schema import Reader, describe, printable, read_yaml
-from pipeline.zmp import AppliedLoad
+from pipeline.zmp import AppliedLoad, carried_objects
 
 #: Stage types of the stepping pattern (SPEC section 5) and the one that follows each.
 STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
@@ -113,15 +113,10 @@ class Scenario:
 
 def describe_loads(loads) -> str:
     """One line for people: forces as ``shoulder -250,+0 N``, objects as ``box 25.5 kg at r_hand+l_hand``."""
-    parts, objects = [], {}
-    for ld in loads:
-        if ld.mass:
-            objects.setdefault(ld.object, []).append(ld)
-        else:
-            parts.append(f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N"
-                         + (f" {ld.moment:+g} N m" if ld.moment else ""))
+    parts = [f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N" + (f" {ld.moment:+g} N m" if ld.moment else "")
+             for ld in loads if not ld.mass]
     parts += [f"{name} {sum(ld.mass for ld in shares):g} kg at {'+'.join(ld.point for ld in shares)}"
-              for name, shares in objects.items()]
+              for name, shares in carried_objects(loads).items()]
     return ", ".join(parts) or "none"
 
 

@@ -168,6 +168,15 @@ class ZMPModel:
         return ZMPData(zmp, normal, tangential, dx, dnormal, dtangential)
 
 
+def carried_objects(loads) -> dict[str, list[AppliedLoad]]:
+    """The carried objects among ``loads``: each object's name -> its shares (one per holding point), in order."""
+    objects: dict[str, list[AppliedLoad]] = {}
+    for ld in loads:
+        if ld.mass:
+            objects.setdefault(ld.object, []).append(ld)
+    return objects
+
+
 def weights_of(loads, gravity, objects=None) -> tuple[AppliedLoad, ...]:
     """The loads with every carried object (or those named in ``objects``) replaced by its weight, a constant
     force ``m_o g`` at each holding point: the force model of a carried object (what it was before issue 15),
@@ -185,10 +194,7 @@ def object_effects(model: ZMPModel, q, qd, qdd, weights=None) -> list[dict]:
     causes, ``x_ZMP(object) - x_ZMP(this object's weight only, the other loads as they are)`` [m] (peak |.| and
     RMS; module docstring).
     """
-    objects: dict[str, list[AppliedLoad]] = {}
-    for ld in model.loads:
-        if ld.mass:
-            objects.setdefault(ld.object, []).append(ld)
+    objects = carried_objects(model.loads)
     if not objects:
         return []
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))

@@ -27,7 +27,7 @@ import numpy as np
 
 from pipeline.body import ROOT_POINT, Body
 from pipeline.scenario import Scenario
-from pipeline.zmp import STANDARD_GRAVITY, gravity_vector
+from pipeline.zmp import STANDARD_GRAVITY, carried_objects, gravity_vector
 
 #: Collision bits: the floor collides with body geoms, body geoms not with each other.
 FLOOR_BITS = (1, 2)      # contype, conaffinity
@@ -100,12 +100,10 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
         _add_segment_geoms(mb, seg, feet, mj["segment_radius"])
         if seg.parent is None and "shoulder" in seg.points:
             _add_head(mb, seg.points["shoulder"], body.height)
-    totals: dict[str, float] = {}
-    for load in scenario.loads:
-        totals[load.object] = totals.get(load.object, 0.0) + load.mass
-    for load in scenario.loads:
-        if load.mass > 0.0:
-            _add_object_share(bodies, body, load, totals[load.object], mj["point_inertia"])
+    for shares in carried_objects(scenario.loads).values():
+        total = sum(ld.mass for ld in shares)
+        for load in shares:
+            _add_object_share(bodies, body, load, total, mj["point_inertia"])
     for coord in body.actuated:
         spec.add_actuator(name=coord, target=coord, trntype=mujoco.mjtTrn.mjTRN_JOINT,
                           gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.body import STANDARD_GRAVITY
+from pipeline.zmp import carried_objects
 from validate.mjcf import HEAD_NECK_H, HEAD_RADIUS_H, OBJECT_DENSITY
 
 #: Colours of the left and right limbs (the MJCF's, ``validate.mjcf.SIDE_RGBA``), the trunk, forces, inertial
@@ -78,14 +79,6 @@ def _rotation(slope: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _objects(loads) -> dict[str, list]:
-    out: dict[str, list] = {}
-    for ld in loads:
-        if ld.mass:
-            out.setdefault(ld.object, []).append(ld)
-    return out
-
-
 def chronophotograph(motion, path: Path, layout: str = "spread") -> None:
     """Draw ``frames.png`` of a motion (module docstring); ``layout`` ``spread`` or ``overlay``."""
     from pipeline.kinematics import Kinematics
@@ -103,7 +96,7 @@ def chronophotograph(motion, path: Path, layout: str = "spread") -> None:
     pos, acc = data.pos, data.acc                                            # ground frame (n, K, 2)
     H = body.height
     weight = body.mass * STANDARD_GRAVITY
-    objects = _objects(sc.loads)
+    objects = carried_objects(sc.loads)
     ix = body.coordinate_index("pelvis_x")
     # each frame's drawn extent along the ground (x), with the head and any object
     xs = pos[:, : len(kin.point_names), 0]
