@@ -136,6 +136,10 @@ class Body:
                 return seg
         raise KeyError(name)
 
+    def owning_segment(self, point: str) -> str:
+        """Name of the segment a named point belongs to (the root point belongs to the base segment)."""
+        return self.point_owner.get(point) or next(s.name for s in self.segments if s.parent is None)
+
     def local_point(self, point: str) -> np.ndarray:
         """Coordinates of a named point in its owning segment's neutral frame [m]."""
         if point == ROOT_POINT:

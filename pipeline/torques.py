@@ -87,7 +87,7 @@ def smooth_share(ratio) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _share(x_zmp, x_trailing, x_leading, clip: bool):
-    """(share, ratio, d share / d ratio, apart) of ``leading_share``."""
+    """(share, ratio, d share / d ratio) of ``leading_share``."""
     x_zmp, xa, xb = (np.asarray(v, float) for v in (x_zmp, x_trailing, x_leading))
     gap = xb - xa
     apart = np.abs(gap) > MIN_GAP_M
@@ -96,7 +96,7 @@ def _share(x_zmp, x_trailing, x_leading, clip: bool):
         share, slope = np.clip(ratio, 0.0, 1.0), ((ratio >= 0.0) & (ratio <= 1.0)).astype(float)
     else:
         share, slope = smooth_share(ratio)
-    return np.where(apart, share, 0.5), np.where(apart, ratio, 0.5), np.where(apart, slope, 0.0), apart
+    return np.where(apart, share, 0.5), np.where(apart, ratio, 0.5), np.where(apart, slope, 0.0)
 
 
 def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, leading,
@@ -127,7 +127,7 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     ia = np.array([kin.index[p] for p in trailing])
     ib = np.array([kin.index[p] for p in leading])
     rows = np.arange(n)
-    share, ratio, slope, _ = _share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
+    share, ratio, slope = _share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
     np.add.at(force, (rows, ia), -(1.0 - share)[:, None] * ground)
     np.add.at(force, (rows, ib), -share[:, None] * ground)
     jac = data.jac.reshape(n, -1, data.jac.shape[-1])                            # (n, 2K, 13)
@@ -173,8 +173,7 @@ def _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, 
 
 def _owner_segment(body, point: str) -> int:
     """Index of the segment a point belongs to (the root point belongs to the base)."""
-    owner = body.point_owner.get(point) or next(s.name for s in body.segments if s.parent is None)
-    return [s.name for s in body.segments].index(owner)
+    return [s.name for s in body.segments].index(body.owning_segment(point))
 
 
 def plan_torques(problem, ev, derivatives: bool = False) -> JointTorques:

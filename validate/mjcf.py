@@ -72,7 +72,7 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
                     mb.add_joint(name=coord, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=SLIDE_AXIS[kind])
             pos = np.zeros(2)
         else:
-            pos = body.local_point(seg.origin) if seg.origin != ROOT_POINT else np.zeros(2)
+            pos = body.local_point(seg.origin)                     # zero for the root point
             mb = bodies[seg.parent].add_body(name=seg.name, pos=to_mj(pos))
         i = body.coordinate_index(seg.joint)
         # The base's hinge is the floating base's rotation, not a joint: a range on it would be a torque
@@ -179,9 +179,8 @@ def _add_object_share(bodies: dict, body: Body, load, total: float, point_inerti
 
     Each share draws the whole object's box (``total`` [kg] at ``OBJECT_DENSITY``), so that an object held
     in both hands shows as one box where the hands meet."""
-    owner = body.point_owner.get(load.point) or next(s.name for s in body.segments if s.parent is None)
-    xy = body.local_point(load.point) if load.point != ROOT_POINT else np.zeros(2)
-    ob = bodies[owner].add_body(name=object_body_name(load), pos=to_mj(xy))
+    ob = bodies[body.owning_segment(load.point)].add_body(name=object_body_name(load),
+                                                          pos=to_mj(body.local_point(load.point)))
     ob.explicitinertial = True
     ob.mass = load.mass
     ob.ipos = [0.0, 0.0, 0.0]

@@ -17,12 +17,6 @@ from validate.report.mpl import require_matplotlib
 from validate.report.mpl import save_figure as _save
 
 
-def _ground_frame(slope: float):
-    """Rotation from the ground frame (x along the ground) to the drawing's world frame (x horizontal)."""
-    c, s = np.cos(slope), np.sin(slope)
-    return np.array([[c, -s], [s, c]])
-
-
 def _stage_shading(ax, motion):
     """Shade single-support stages and name every stage along the top of ``ax``."""
     edges = motion.stage_times
