@@ -48,13 +48,30 @@ class KinematicsData:
     dacc_dqd: np.ndarray | None = None
     #: the chain vectors ``Kinematics.chain_vectors`` (n, K, S) each, when computed with derivatives
     chain: tuple | None = None
+    #: the points held, as indices into ``Kinematics.names`` (None: every point, in that order)
+    points: np.ndarray | None = None
+
+    def slot(self, points) -> np.ndarray:
+        """Where the points ``points`` (indices into ``Kinematics.names``) are held along this data's K axis."""
+        points = np.asarray(points, int)
+        if self.points is None:
+            return points
+        where = np.full(max(int(self.points.max(initial=-1)), int(points.max(initial=-1))) + 1, -1)
+        where[self.points] = np.arange(len(self.points))
+        slots = where[points]
+        if np.any(slots < 0):
+            raise KeyError(f"points {points[slots < 0].tolist()} were not computed")
+        return slots
 
     def subset(self, points: np.ndarray) -> KinematicsData:
-        """The same for the points ``points`` (indices into this data's K) only."""
+        """The same for the points ``points`` (indices into ``Kinematics.names``) only."""
+        k = self.slot(points)
+
         def pick(a):
-            return None if a is None else a[:, points]
-        return KinematicsData(self.pos[:, points], self.vel[:, points], self.acc[:, points], pick(self.jac),
-                              pick(self.dvel_dq), pick(self.dacc_dq), pick(self.dacc_dqd))
+            return None if a is None else a[:, k]
+        return KinematicsData(self.pos[:, k], self.vel[:, k], self.acc[:, k], pick(self.jac),
+                              pick(self.dvel_dq), pick(self.dacc_dq), pick(self.dacc_dqd),
+                              points=np.asarray(points, int))
 
 
 class Kinematics:
@@ -133,8 +150,9 @@ class Kinematics:
         pos = P + np.stack((ux.sum(-1), uy.sum(-1)), axis=-1)
         vel = Pd + np.stack(((w * vx).sum(-1), (w * vy).sum(-1)), axis=-1)
         acc = Pdd + np.stack(((a * vx - w2 * ux).sum(-1), (a * vy - w2 * uy).sum(-1)), axis=-1)
+        held = None if points is None else np.asarray(points, int)
         if not derivatives:
-            return KinematicsData(pos, vel, acc)
+            return KinematicsData(pos, vel, acc, points=held)
         # Jacobians w.r.t. the absolute angles phi (n, K, 2, S), mapped to q by A.
         u = np.stack((ux, uy), axis=2)
         v = np.stack((vx, vy), axis=2)
@@ -148,7 +166,7 @@ class Kinematics:
         dacc_dqd = to_q(-2.0 * w * u)
         jac[:, :, 0, self.ix] += 1.0
         jac[:, :, 1, self.iy] += 1.0
-        return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd, (ux, uy))
+        return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd, (ux, uy), held)
 
     def chain_vectors(self, q: np.ndarray, points: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``u_s = R(phi_s) c_s`` of every point's chain, x and y components, each (n, K, S) [m].

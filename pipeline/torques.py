@@ -117,27 +117,27 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
     n = len(q)
     data = data if data is not None else kin.evaluate(q, qd, qdd, derivatives=True)
-    masses, m = zmp_model.mass_points, zmp_model.mass_values
+    masses, m = data.slot(zmp_model.mass_points), zmp_model.mass_values           # along data's K axis
     force = np.zeros(data.pos.shape)                                              # f_k (n, K, 2)
     force[:, masses] = m[None, :, None] * (data.acc[:, masses] - zmp_model.gravity[None, None, :])
-    for load in zmp_model.loads:
-        force[:, kin.index[load.point]] -= np.asarray(load.force, float)
+    for load, k in zip(zmp_model.loads, data.slot(zmp_model.load_index), strict=True):
+        force[:, k] -= np.asarray(load.force, float)
     zmp = zmp_model.from_kinematics(data.subset(zmp_model.points))
     ground = np.column_stack([zmp.tangential, zmp.normal])                       # G (n, 2)
-    ia = np.array([kin.index[p] for p in trailing])
-    ib = np.array([kin.index[p] for p in leading])
+    ia = data.slot([kin.index[p] for p in trailing])
+    ib = data.slot([kin.index[p] for p in leading])
     rows = np.arange(n)
     share, ratio, slope = _share(zmp.x, data.pos[rows, ia, 0], data.pos[rows, ib, 0], clip=not derivatives)
-    np.add.at(force, (rows, ia), -(1.0 - share)[:, None] * ground)
-    np.add.at(force, (rows, ib), -share[:, None] * ground)
+    force[rows, ia] -= (1.0 - share)[:, None] * ground          # one (row, point) pair per sample in each
+    force[rows, ib] -= share[:, None] * ground
     jac = data.jac.reshape(n, -1, data.jac.shape[-1])                            # (n, 2K, 13)
     Q = np.matmul(force.reshape(n, 1, -1), jac)[:, 0]
     for load in zmp_model.loads:
         Q -= load.moment * kin.A[_owner_segment(body, load.point)][None, :]
     if not derivatives:
         return JointTorques(Q, share)
-    dforce = _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, ia, ib)
-    ux, uy = data.chain if data.chain is not None else kin.chain_vectors(q)
+    dforce = _force_derivatives(zmp_model, masses, data, zmp, ground, share, ratio, slope, rows, ia, ib)
+    ux, uy = data.chain if data.chain is not None else kin.chain_vectors(q, data.points)
     curv = -(np.einsum("nks,nk->ns", ux, force[..., 0]) + np.einsum("nks,nk->ns", uy, force[..., 1]))
     jt = jac.transpose(0, 2, 1)
     dQ = {w: np.matmul(jt, dforce[w].reshape(jac.shape)) for w in ("q", "qd", "qdd")}
@@ -145,10 +145,10 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     return JointTorques(Q, share, dQ)
 
 
-def _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, ia, ib) -> dict:
-    """``d f_k / d (q, qd, qdd)`` (n, K, 2, 13) of the point forces of ``joint_torques``."""
+def _force_derivatives(zmp_model, masses, data, zmp, ground, share, ratio, slope, rows, ia, ib) -> dict:
+    """``d f_k / d (q, qd, qdd)`` (n, K, 2, 13) of the point forces of ``joint_torques`` (``masses``, ``ia``,
+    ``ib``: the mass points and the contact points along ``data``'s K axis)."""
     m = zmp_model.mass_values[None, :, None, None]
-    masses = zmp_model.mass_points
     gap = data.pos[rows, ib, 0] - data.pos[rows, ia, 0]
     apart = np.abs(gap) > MIN_GAP_M
     inv_gap = np.where(apart, 1.0 / np.where(apart, gap, 1.0), 0.0)[:, None]
@@ -165,8 +165,8 @@ def _force_derivatives(zmp_model, data, zmp, ground, share, ratio, slope, rows, 
         dshare = dshare * slope[:, None]                                          # d share
         dground = np.stack([dtan, dnor], axis=1)                                  # (n, 2, 13)
         dshare_g = ground[:, :, None] * dshare[:, None, :]                        # G ds (n, 2, 13)
-        np.add.at(d, (rows, ia), dshare_g - (1.0 - share)[:, None, None] * dground)
-        np.add.at(d, (rows, ib), -dshare_g - share[:, None, None] * dground)
+        d[rows, ia] += dshare_g - (1.0 - share)[:, None, None] * dground
+        d[rows, ib] += -dshare_g - share[:, None, None] * dground
         out[w] = d
     return out
 

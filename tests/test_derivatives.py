@@ -195,7 +195,7 @@ REGISTRY = {
 
 def test_registry_covers_every_jacobian():
     """Every derivative a data class carries has registry cases."""
-    kin_fields = {f.name for f in dataclasses.fields(KinematicsData)} - {"pos", "vel", "acc", "chain"}
+    kin_fields = {f.name for f in dataclasses.fields(KinematicsData)} - {"pos", "vel", "acc", "chain", "points"}
     assert kin_fields == {"jac", "dvel_dq", "dacc_dq", "dacc_dqd"}
     zmp_fields = {f.name for f in dataclasses.fields(ZMPData) if f.name.startswith("d")}
     for f in zmp_fields:

@@ -258,3 +258,29 @@ def test_a_stage_without_duration_is_refused_not_evaluated():
     with pytest.raises(cyipopt.CyIpoptEvaluationError):
         _evaluation_error(lambda x: problem.cost(x))(bad)
     assert np.isfinite(problem.cost(x0)[0])            # the problem is still usable
+
+
+
+def test_torques_from_the_evaluations_points_equal_those_from_every_point():
+    """An evaluation computes the kinematics of ``Problem.kinematic_points`` only (not the knees, elbows,
+    ankles...): the joint torques and their derivatives from that data equal those from every point's, and
+    asking such data for a point it lacks is an error, not a wrong row."""
+    import pytest
+
+    from pipeline.torques import plan_torques
+
+    problem, x0 = small_problem()
+    problem._cache = None
+    ev = problem.evaluate(x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape))
+    assert len(problem.kinematic_points) < len(problem.kin.names)
+    subset = plan_torques(problem, ev, derivatives=True)
+    held = ev.kinematics
+    ev.kinematics = problem.kin.evaluate(ev.q, ev.qd, ev.qdd, derivatives=True)
+    full = plan_torques(problem, ev, derivatives=True)
+    np.testing.assert_allclose(subset.torque, full.torque, rtol=1e-12, atol=1e-9)
+    for w in ("q", "qd", "qdd"):
+        np.testing.assert_allclose(subset.dtorque[w], full.dtorque[w], rtol=1e-12, atol=1e-9)
+    assert np.abs(full.torque).max() > 10.0                      # real torques, not zeros agreeing
+    missing = np.setdiff1d(np.arange(len(problem.kin.names)), problem.kinematic_points)[:1]
+    with pytest.raises(KeyError, match="not computed"):
+        held.slot(missing)

@@ -52,9 +52,10 @@ class Evaluation:
         self._basis3 = np.stack([b.N, b.N1, b.N2], axis=1)
         self._dcurve3 = np.stack([self.dq, self.dqd, self.dqdd], axis=1).reshape(n, 3 * self.q.shape[1], -1)
         self.dt = self.durations[s.stage] / s.per_stage          # sample spacing (n,) [s]
-        #: kinematics of every body point with derivatives, once; the ZMP, the named points and the
-        #: torques all read it
-        self.kinematics = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True)
+        #: kinematics of the points the terms use (``Problem.kinematic_points``) with derivatives, once; the
+        #: ZMP, the named points and the torques all read it
+        self.kinematics = problem.kin.evaluate(self.q, self.qd, self.qdd, derivatives=True,
+                                               points=problem.kinematic_points)
         self.zmp = problem.zmp_model.from_kinematics(self.kinematics.subset(problem.zmp_model.points))
         self.points = self.kinematics.subset(problem.point_rows)
         self.problem = problem

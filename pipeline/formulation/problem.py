@@ -52,6 +52,9 @@ class Problem:
         names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})
         self.point_slot = {name: i for i, name in enumerate(names)}
         self.point_rows = np.array([self.kin.index[name] for name in names], int)
+        #: the points an evaluation computes (``Evaluation.kinematics``): the ZMP's masses and loads, and the
+        #: named points of the terms (the feet among them, which the torques' ground forces act on)
+        self.kinematic_points = np.union1d(self.zmp_model.points, self.point_rows)
         feet = self.body.foot_points
         self._trailing = [self.point_slot[feet[st.trailing]] for st in self.stages]
         self._leading = [self.point_slot[feet[st.leading]] for st in self.stages]
