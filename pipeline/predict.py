@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from pipeline.derivcheck import JacobianCheck, check_jacobian
 from pipeline.formulation import Options, Problem, options_from
@@ -189,15 +190,23 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     return last, phases, solved
 
 
+#: BLAS threads during a prediction.  Its products are small (a few thousand rows by 11-13 columns), where
+#: OpenBLAS's second thread gains nothing and spins: push-250 took 2.5 s either way on an idle 2-core machine, but
+#: 4.8 s of CPU with two threads against 2.6 s with one; with the other core busy, one evaluation of the walk's
+#: terms took 35 ms with two threads and 16.5 ms with one.  The IPOPT wheel's own OpenBLAS is single-threaded.
+BLAS_THREADS = 1
+
+
 def predict(scenario: Scenario, backend: str | None = None, max_iterations: int | None = None,
             log=None, gradient_check: bool = False, perturbation: tuple[float, int] | None = None,
             start: tuple[np.ndarray, np.ndarray] | None = None, time_limit_s: float | None = None) -> Prediction:
     """Optimize the motion of a scenario from its generic initial guess (``_predict``).
 
     A SIGINT anywhere in it (between two solves too: ``pipeline.solve.deferred_sigint``) ends it with status
-    ``interrupted`` and the best point so far (the initial guess when no solve had begun).
+    ``interrupted`` and the best point so far (the initial guess when no solve had begun).  BLAS runs on
+    ``BLAS_THREADS`` thread(s) meanwhile.
     """
-    with deferred_sigint():
+    with deferred_sigint(), threadpool_limits(limits=BLAS_THREADS):
         return _predict(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s)
 
 
