@@ -122,6 +122,19 @@ ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_chang
 FULL_MAX_GRADIENT, KINEMATIC_MAX_GRADIENT = 1000.0, 100.0
 
 
+#: IPOPT's adaptive barrier strategy falls back to a monotone mode when the KKT error has not fallen for a few
+#: iterations, with the barrier parameter fixed at this factor times the average complementarity (IPOPT's default
+#: 0.8).  A full phase starts where the kinematic phase ended, with the ZMP rows violated and large slacks, so that
+#: complementarity is about 2: at 0.8 the walk's full phase spent 45 of its 92 iterations at mu ~ 2, its cost rising
+#: from 1 to 13, before mu fell.  Measured (total iterations) on the five built-ins, four neighbours of push-500
+#: (-5 % time, +5 % target, 75 kg, 550 N) and two 1e-9 perturbations each of push-500, climb-0.5 and walk: 1660 at
+#: 0.8, 1380 at 0.3, 1396 at 0.1, 1429 at 0.01 (walk 116, 71, 57, 62), every solve converging at each factor to the
+#: same cost within 0.3 %, but pickup-250 and push-250, which reach a lower optimum (-0.9 % and -0.1 %); on
+#: ``bench_range.py``'s 12 pushes and 12 slopes that converge, 2060 at 0.3 and 1971 at 0.1, the same points
+#: converging as at 0.8.  ``never-monotone-mode`` instead (no fall-back at all) lost the 550 N push.
+MONOTONE_MU_FACTOR = 0.1
+
+
 def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False,
               scaling_max_gradient: float = FULL_MAX_GRADIENT):
     """Solve the scaled NLP ``nlp`` (``solve._Scaled``) with IPOPT; the backend contract of ``solve.solve``."""
@@ -195,7 +208,8 @@ def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool 
                              cl=np.where(np.isfinite(cl), cl, -big), cu=np.where(np.isfinite(cu), cu, big))
     options = {"hessian_approximation": "exact", "print_level": 0, "max_iter": int(max_iterations),
                "tol": float(tolerance), "constr_viol_tol": 5e-3, "mu_strategy": "adaptive",
-               "bound_relax_factor": 0.0, "nlp_scaling_max_gradient": float(scaling_max_gradient), "sb": "yes"}
+               "bound_relax_factor": 0.0, "nlp_scaling_max_gradient": float(scaling_max_gradient), "sb": "yes",
+               "adaptive_mu_monotone_init_factor": MONOTONE_MU_FACTOR}
     options.update(ACCEPTABLE_STRICT if strict else ACCEPTABLE)
     for key, value in options.items():
         solver.add_option(key, value)
