@@ -27,6 +27,7 @@ import bisect
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_banded
 from scipy.optimize import brentq
 
 from pipeline.body import Body
@@ -136,6 +137,7 @@ class Template:
         self.lean = 0.0
         self._path = None
         self._foot_cache: dict = {}
+        self._plan_cache: dict = {}
         self._line_cache: dict = {}
         self._offset_cache: dict = {}
         self._place_feet()
@@ -158,30 +160,52 @@ class Template:
     def _foot(self, side: str, t: float) -> tuple[np.ndarray, float]:
         j = self._stage(t)
         u = (t - self.times[j]) / self.durations[j]
+        kind, *plan = self._foot_plan(side, j)
+        if kind == "flat":
+            return plan[0], 0.0
+        if kind == "heel":
+            phi = LANDING_FOOT_ANGLE * (1.0 - _smoothstep(u))
+            return plan[0] - _rot(phi) @ self.geo.heel, phi
+        if kind == "toe":
+            phi = PUSHOFF_FOOT_ANGLE * _smoothstep(u)
+            return plan[0] - _rot(phi) @ self.geo.toe, phi
+        lift, land, t_lift, t_land = plan
+        v = (t - t_lift) / (t_land - t_lift)
+        s = _smoothstep(v)
+        ankle = lift + s * (land - lift) + np.array([0.0, SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2])
+        return ankle, PUSHOFF_FOOT_ANGLE + s * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+
+    def _foot_plan(self, side: str, j: int) -> tuple:
+        """What foot ``side`` does in stage ``j``, with the constants of ``_foot``: ``("flat", ankle)``,
+        ``("heel", heel point)``, ``("toe", toe point)`` (rolling about it) or ``("swing", lift ankle,
+        land ankle, lift time, land time)`` (cached per stage and foot placement)."""
+        key = (side, j, self.origin, self.step)
+        if key in self._plan_cache:
+            return self._plan_cache[key]
         mine = [s for s in self.steps if s.foot == side]
         here = [s for s in mine if s.first <= j <= s.last]
         if here:
             heel_x = self._heel(here[0].order)
             down = {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side}
             if down == {"H", "T"}:
-                return np.array([heel_x, 0.0]) - self.geo.heel, 0.0
-            if down == {"H"}:
-                phi = LANDING_FOOT_ANGLE * (1.0 - _smoothstep(u))
-                return np.array([heel_x, 0.0]) - _rot(phi) @ self.geo.heel, phi
-            phi = PUSHOFF_FOOT_ANGLE * _smoothstep(u)
-            return np.array([heel_x + self.foot_len, 0.0]) - _rot(phi) @ self.geo.toe, phi
-        before = [s for s in mine if s.last < j]
-        after = [s for s in mine if s.first > j]
-        order_before = before[-1].order if before else after[0].order - 2
-        order_after = after[0].order if after else before[-1].order + 2
-        t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
-        t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
-        lift = np.array([self._heel(order_before) + self.foot_len, 0.0]) - _rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe
-        land = np.array([self._heel(order_after), 0.0]) - _rot(LANDING_FOOT_ANGLE) @ self.geo.heel
-        v = (t - t_lift) / (t_land - t_lift)
-        s = _smoothstep(v)
-        ankle = lift + s * (land - lift) + np.array([0.0, SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2])
-        return ankle, PUSHOFF_FOOT_ANGLE + s * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+                plan = ("flat", np.array([heel_x, 0.0]) - self.geo.heel)
+            elif down == {"H"}:
+                plan = ("heel", np.array([heel_x, 0.0]))
+            else:
+                plan = ("toe", np.array([heel_x + self.foot_len, 0.0]))
+        else:
+            before = [s for s in mine if s.last < j]
+            after = [s for s in mine if s.first > j]
+            order_before = before[-1].order if before else after[0].order - 2
+            order_after = after[0].order if after else before[-1].order + 2
+            t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
+            t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
+            lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])
+                    - _rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe)
+            land = np.array([self._heel(order_after), 0.0]) - _rot(LANDING_FOOT_ANGLE) @ self.geo.heel
+            plan = ("swing", lift, land, t_lift, t_land)
+        self._plan_cache[key] = plan
+        return plan
 
     def foot_point(self, point: str, t: float) -> np.ndarray:
         """Position of a foot point (``l_heel`` etc.) at time t [m]."""
@@ -277,17 +301,22 @@ class Template:
         return self._offset_cache[key]
 
     def _pelvis_x(self, t: float) -> float:
+        return float(self._pelvis_xs(np.array([t]))[0])
+
+    def _pelvis_xs(self, t: np.ndarray) -> np.ndarray:
+        """Pelvis x [m] at the times ``t`` (the fitted line with the lean's offset, then the LIPM path)."""
         if self._path is None:
             x0, speed = self._pelvis_line()
             return x0 + speed * t + self._lean_offset()
-        return float(np.interp(t, *self._path))
+        return np.interp(t, *self._path)
 
     def pose(self, t: float) -> np.ndarray:
         """Generalized coordinates q (13,) of the template at time t."""
         body = self.body
         x_p = self._pelvis_x(t)
         times = np.clip(t + np.linspace(-0.1, 0.1, 9), 0.0, self.times[-1])
-        reach = [self._pelvis_height(self._pelvis_x(s), s) for s in times]
+        xs = self._pelvis_xs(times).tolist()
+        reach = [self._pelvis_height(x, s) for x, s in zip(xs, times.tolist(), strict=True)]
         y_p = min(float(np.mean(reach)), reach[len(reach) // 2])
         trunk = self.world_down - self.lean
         q = np.zeros(body.n_coordinates)
@@ -382,13 +411,12 @@ class Template:
         p = self._zmp_reference(t) - delta
         speed = (p[-1] - p[0]) / t[-1]
         a = height / g / dt ** 2
-        A = np.zeros((n + 1, n + 1))
+        bands = np.zeros((3, n + 1))                 # the tridiagonal system, as scipy.linalg.solve_banded's rows
+        bands[0, 2:], bands[1, 1:n], bands[2, :n - 1] = -a, 1 + 2 * a, -a
         rhs = p.copy()
-        for k in range(1, n):
-            A[k, k - 1], A[k, k], A[k, k + 1] = -a, 1 + 2 * a, -a
-        A[0, 0], A[0, 1], rhs[0] = -1.0 / dt, 1.0 / dt, speed
-        A[n, n - 1], A[n, n], rhs[n] = -1.0 / dt, 1.0 / dt, speed
-        c = np.linalg.solve(A, rhs)
+        bands[1, 0], bands[0, 1], rhs[0] = -1.0 / dt, 1.0 / dt, speed
+        bands[2, n - 1], bands[1, n], rhs[n] = -1.0 / dt, 1.0 / dt, speed
+        c = solve_banded((1, 1), bands, rhs)
         return t, c - (com[:, 0] - pelvis)
 
 

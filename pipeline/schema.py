@@ -12,6 +12,10 @@ import yaml
 
 from pipeline.errors import InputError
 
+#: Safe loading, by libyaml when PyYAML has it (the pure-Python loader took 70 ms of the 0.3 s of building a
+#: problem, reading the body model).
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def read_yaml(path: Path) -> Any:
     """Read a YAML file with safe loading; unreadable or malformed -> InputError."""
@@ -22,7 +26,7 @@ def read_yaml(path: Path) -> Any:
     except UnicodeDecodeError:
         raise InputError(str(path), "", "expected a UTF-8 text file") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=SAFE_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
