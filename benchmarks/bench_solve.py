@@ -1,0 +1,126 @@
+"""Benchmark of one prediction per built-in: solve time and iterations against IPOPT's own monotone fall-back.
+
+For each scenario, runs ``predict`` ``--repeats`` times with the defaults and
+as many times with the baseline, alternating (so that the machine's drift
+falls on both alike): IPOPT's default ``adaptive_mu_monotone_init_factor``
+(0.8) instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.  Prints per scenario
+the median wall time of each, iterations, time per iteration, the cost and
+the ratio baseline / now.  ``--profile`` then prints where one evaluation of
+the walk's problem goes (median of 200 of each part, BLAS at one thread as
+``predict`` runs it): the shared evaluation (B-spline basis, kinematics, ZMP),
+the joint torques, the cost with its gradient, the constraint values with
+their Jacobian values, the Gauss-Newton Hessian; and building the problem.
+
+Run: ``python benchmarks/bench_solve.py`` (about 3 minutes), or
+``--scenarios walk push-250 --repeats 5``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from pipeline import ipopt_backend
+from pipeline.predict import build_problem, predict
+from pipeline.scenario import builtin_names, load_scenario
+
+#: IPOPT's own value of the option the defaults change (the baseline).
+IPOPT_DEFAULT_FACTOR = 0.8
+
+
+def _run(scenario, factor: float) -> tuple[float, int, float, str]:
+    keep = ipopt_backend.MONOTONE_MU_FACTOR
+    ipopt_backend.MONOTONE_MU_FACTOR = factor
+    try:
+        t0 = time.perf_counter()
+        pred = predict(scenario)
+        return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
+    finally:
+        ipopt_backend.MONOTONE_MU_FACTOR = keep
+
+
+def _median_ms(fn, repeats: int = 200) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def profile(name: str = "walk") -> None:
+    """Where one evaluation of a design vector goes (see the module docstring)."""
+    from pipeline.formulation.evaluation import Evaluation
+    from pipeline.torques import plan_torques
+
+    scenario = load_scenario(name)
+    t0 = time.perf_counter()
+    problem, x0, _ = build_problem(scenario)
+    build_s = time.perf_counter() - t0
+    x = x0 * (1.0 + 1e-3 * np.random.default_rng(0).standard_normal(x0.shape))
+
+    def cost():
+        problem.evaluate(x).cost_cache = None
+        problem.cost(x)
+
+    def constraints():
+        problem.evaluate(x).constraint_cache = None
+        problem.constraint_values(x)
+
+    def whole():
+        problem._cache = None
+        problem.cost(x)
+        problem.constraint_values(x)
+        problem.cost_hessian(x)
+
+    with threadpool_limits(limits=1):
+        ev = problem.evaluate(x)
+        parts = {"evaluation (basis, kinematics, ZMP)": lambda: Evaluation(problem, x),
+                 "joint torques with derivatives": lambda: plan_torques(problem, ev, derivatives=True),
+                 "cost and gradient (torques cached)": cost,
+                 "constraint values and Jacobians": constraints,
+                 "Gauss-Newton Hessian": lambda: problem.cost_hessian(x),
+                 "all of it, one new design vector": whole}
+        print(f"\none evaluation of {name} ({len(problem.samples.weight)} samples, {problem.layout.n} variables); "
+              f"building the problem took {build_s:.2f} s")
+        for label, fn in parts.items():
+            print(f"  {label:40s} {_median_ms(fn):7.2f} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="*", default=builtin_names())
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--profile", action="store_true", help="also profile one evaluation of the walk")
+    args = parser.parse_args()
+    now_factor = ipopt_backend.MONOTONE_MU_FACTOR
+    print(f"defaults (monotone fall-back factor {now_factor}) against the baseline ({IPOPT_DEFAULT_FACTOR}); "
+          f"median of {args.repeats} alternating runs each")
+    print(f"{'scenario':12s} {'now s':>6s} {'it':>4s} {'s/it':>6s} {'cost':>8s}   {'base s':>6s} {'it':>4s} "
+          f"{'s/it':>6s} {'cost':>8s}   {'base/now':>8s}")
+    for name in args.scenarios:
+        scenario = load_scenario(name)
+        runs = {now_factor: [], IPOPT_DEFAULT_FACTOR: []}
+        for _ in range(args.repeats):
+            for factor in runs:
+                runs[factor].append(_run(scenario, factor))
+        cols = []
+        for factor in runs:
+            wall = statistics.median(r[0] for r in runs[factor])
+            it, cost, status = runs[factor][-1][1:]
+            cols.append((wall, it, cost, status))
+        (w1, i1, c1, s1), (w0, i0, c0, s0) = cols
+        flag = "" if s1 == s0 == "converged" else f"  ({s1} / {s0})"
+        print(f"{name:12s} {w1:6.2f} {i1:4d} {w1 / max(i1, 1):6.3f} {c1:8.5f}   {w0:6.2f} {i0:4d} "
+              f"{w0 / max(i0, 1):6.3f} {c0:8.5f}   {w0 / w1:7.2f}x{flag}", flush=True)
+    if args.profile:
+        profile()
+
+
+if __name__ == "__main__":
+    main()
