@@ -100,11 +100,12 @@ def _share(x_zmp, x_trailing, x_leading, clip: bool):
 
 
 def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, leading,
-                  derivatives: bool = False, data=None) -> JointTorques:
+                  derivatives: bool = False, data=None, zmp=None) -> JointTorques:
     """Inverse dynamics at samples (q, qd, qdd), each (n, 13).
 
     ``trailing``, ``leading`` (n,) name each sample's two contact points (body point names).  ``data``:
-    the kinematics of every point at these samples, with derivatives, when already computed.  With
+    the kinematics of the points at these samples, with derivatives, when already computed, and ``zmp``
+    ``zmp_model``'s ZMP and ground reaction from it (``ZMPModel.from_kinematics``), when computed too.  With
     ``derivatives``, the share is the smooth one (``smooth_share``) and ``dtorque`` holds
     ``d Q / d (q, qd, qdd)``:
 
@@ -122,7 +123,8 @@ def joint_torques(kin: Kinematics, zmp_model: ZMPModel, q, qd, qdd, trailing, le
     force[:, masses] = m[None, :, None] * (data.acc[:, masses] - zmp_model.gravity[None, None, :])
     for load, k in zip(zmp_model.loads, data.slot(zmp_model.load_index), strict=True):
         force[:, k] -= np.asarray(load.force, float)
-    zmp = zmp_model.from_kinematics(data.subset(zmp_model.points))
+    if zmp is None:
+        zmp = zmp_model.from_kinematics(data.subset(zmp_model.points))
     ground = np.column_stack([zmp.tangential, zmp.normal])                       # G (n, 2)
     ia = data.slot([kin.index[p] for p in trailing])
     ib = data.slot([kin.index[p] for p in leading])
@@ -178,9 +180,9 @@ def _owner_segment(body, point: str) -> int:
 
 def plan_torques(problem, ev, derivatives: bool = False) -> JointTorques:
     """Joint torques at the samples of a formulation evaluation (contact points from each sample's stage;
-    the evaluation's kinematics of every point when it has them)."""
+    the evaluation's kinematics and ZMP with their derivatives when ``derivatives``)."""
     from pipeline.stepping import support_points
 
     trailing, leading = support_points(problem.stages, problem.samples.stage, problem.body.foot_points)
     return joint_torques(problem.kin, problem.zmp_model, ev.q, ev.qd, ev.qdd, trailing, leading, derivatives,
-                         data=ev.kinematics if derivatives else None)
+                         data=ev.kinematics if derivatives else None, zmp=ev.zmp if derivatives else None)
