@@ -12,8 +12,8 @@ import yaml
 
 from pipeline.errors import InputError
 
-#: Safe loading, by libyaml when PyYAML has it (the pure-Python loader took 70 ms of the 0.3 s of building a
-#: problem, reading the body model).
+#: Safe loading, by libyaml when PyYAML has it (the pure-Python loader took about 70 ms of building a problem,
+#: reading the body model).
 SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
@@ -32,6 +32,9 @@ def read_yaml(path: Path) -> Any:
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or "syntax error"
         raise InputError(str(path), "", f"invalid YAML{where}: {problem}") from None
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:   # a tag whose value does not convert
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise InputError(str(path), "", f"invalid YAML: a tagged value does not convert ({detail})") from None
 
 
 class Reader:

@@ -273,13 +273,18 @@ def test_torques_from_the_evaluations_points_equal_those_from_every_point():
     problem._cache = None
     ev = problem.evaluate(x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape))
     assert len(problem.kinematic_points) < len(problem.kin.names)
-    subset = plan_torques(problem, ev, derivatives=True)
+    from pipeline.stepping import support_points
+    from pipeline.torques import joint_torques
+
+    subset = plan_torques(problem, ev, derivatives=True)          # the evaluation's points and its ZMP
+    trailing, leading = support_points(problem.stages, problem.samples.stage, problem.body.foot_points)
     held = ev.kinematics
-    ev.kinematics = problem.kin.evaluate(ev.q, ev.qd, ev.qdd, derivatives=True)
-    full = plan_torques(problem, ev, derivatives=True)
+    full = joint_torques(problem.kin, problem.zmp_model, ev.q, ev.qd, ev.qdd, trailing, leading, True,
+                         data=problem.kin.evaluate(ev.q, ev.qd, ev.qdd, derivatives=True))   # ZMP recomputed
     np.testing.assert_allclose(subset.torque, full.torque, rtol=1e-12, atol=1e-9)
     for w in ("q", "qd", "qdd"):
         np.testing.assert_allclose(subset.dtorque[w], full.dtorque[w], rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(subset.share, full.share)
     assert np.abs(full.torque).max() > 10.0                      # real torques, not zeros agreeing
     missing = np.setdiff1d(np.arange(len(problem.kin.names)), problem.kinematic_points)[:1]
     with pytest.raises(KeyError, match="not computed"):

@@ -101,6 +101,10 @@ def test_a_target_no_body_can_reach_is_an_input_error(tmp_path, capsys):
     ("loads: []", "loads: [{point: shoulder, force: [1, 2], torque: 3}]", "loads[0].torque"),
     ("samples_per_stage: 10", "samples_per_stage: ten", "samples_per_stage"),
     ("mass: 80.0", "mass: !!python/object/apply:os.system [ls]", "invalid YAML"),
+    ("mass: 80.0", "mass: !!int eighty", "invalid YAML"),
+    ("mass: 80.0", "mass: !!float x", "invalid YAML"),
+    ("mass: 80.0", "mass: !!bool maybe", "invalid YAML"),
+    ("mass: 80.0", "mass: !!timestamp never", "invalid YAML"),
 ])
 def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
     from pipeline.cli import main
