@@ -6,10 +6,11 @@ falls on both alike): IPOPT's default ``adaptive_mu_monotone_init_factor``
 (0.8) instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.  Prints per scenario
 the median wall time of each, iterations, time per iteration, the cost and
 the ratio baseline / now.  ``--profile`` then prints where one evaluation of
-the walk's problem goes (median of 200 of each part, BLAS at one thread as
-``predict`` runs it): the shared evaluation (B-spline basis, kinematics, ZMP),
-the joint torques, the cost with its gradient, the constraint values with
-their Jacobian values, the Gauss-Newton Hessian; and building the problem.
+the walk's problem goes (``bench_core.median_time``: the median of 7 means of
+30 calls of each part, BLAS at one thread as ``predict`` runs it): the shared
+evaluation (B-spline basis, kinematics, ZMP), the joint torques, the cost
+with its gradient, the constraint values with their Jacobian values, the
+Gauss-Newton Hessian; and building the problem.
 
 Run: ``python benchmarks/bench_solve.py`` (about 3 minutes), or
 ``--scenarios walk push-250 --repeats 5``.
@@ -22,6 +23,7 @@ import statistics
 import time
 
 import numpy as np
+from bench_core import median_time  # this folder's inner-loop benchmark (run as a script, it is on the path)
 from threadpoolctl import threadpool_limits
 
 from pipeline import ipopt_backend
@@ -41,16 +43,6 @@ def _run(scenario, factor: float) -> tuple[float, int, float, str]:
         return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
     finally:
         ipopt_backend.MONOTONE_MU_FACTOR = keep
-
-
-def _median_ms(fn, repeats: int = 200) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
 
 
 def profile(name: str = "walk") -> None:
@@ -89,7 +81,7 @@ def profile(name: str = "walk") -> None:
         print(f"\none evaluation of {name} ({len(problem.samples.weight)} samples, {problem.layout.n} variables); "
               f"building the problem took {build_s:.2f} s")
         for label, fn in parts.items():
-            print(f"  {label:40s} {_median_ms(fn):7.2f} ms")
+            print(f"  {label:40s} {1e3 * median_time(fn, repeats=30):7.2f} ms")
 
 
 def main() -> None:
