@@ -130,7 +130,9 @@ def realism(motion, kin, zmp_model) -> dict:
     com = kin.center_of_mass(q)
 
     def incline(top):
-        return deg(np.arctan2(top[:, 0] - ankle[:, 0], top[:, 1] - ankle[:, 1]) + sc.slope)
+        # from the ground normal, forward positive; the plumb line leans forward by the slope in the ground
+        # frame (gravity is (-g sin a, -g cos a) there), so from gravity-vertical it is that minus the slope
+        return deg(np.arctan2(top[:, 0] - ankle[:, 0], top[:, 1] - ankle[:, 1]) - sc.slope)
 
     legs, whole = incline(hip), incline(com)
     out["legs_incline_mean"] = _figure("legs_incline_mean", legs.mean())

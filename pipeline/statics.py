@@ -258,7 +258,7 @@ class _Posture:
         """Standing on the stance foot, flat, the whole body inclined forward by ``lean`` from the plumb line."""
         b = self.body
         q = np.zeros(b.n_coordinates)
-        incline = lean - self.slope        # from the ground normal, forward positive
+        incline = lean + self.slope        # from the ground normal, forward positive (the plumb line is at +slope)
         q[b.coordinate_index("trunk")] = -incline
         q[b.coordinate_index(f"{STANCE}_ankle")] = incline
         q[b.coordinate_index(f"{SWING}_ankle")] = incline
@@ -314,7 +314,7 @@ def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin:
     pos, _ = problem._feet(q)
     ankle = pos[problem.slot[f"{STANCE}_ankle"]]
     hip = q[[body.coordinate_index("pelvis_x"), body.coordinate_index("pelvis_y")]]
-    legs = float(np.arctan2(hip[0] - ankle[0], hip[1] - ankle[1])) + slope
+    legs = float(np.arctan2(hip[0] - ankle[0], hip[1] - ankle[1])) - slope     # gravity frame (the plumb line leans +slope)
     trunk_lean = -(float(q[body.coordinate_index("trunk")]) + slope)
     heel = pos[problem.slot[f"{STANCE}_heel"]]
     com_height = float(problem.kin.center_of_mass(q[None])[0, 1] - heel[1])

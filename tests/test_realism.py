@@ -13,9 +13,9 @@ from pipeline.scenario import load_scenario
 from pipeline.zmp import ZMPModel
 
 
-def _motion(pelvis_x, knee=-0.3, trunk=-0.1, hip=0.2):
+def _motion(pelvis_x, knee=-0.3, trunk=-0.1, hip=0.2, scenario="walk"):
     """A walk-pattern motion with fixed joint angles and ``pelvis_x(t)`` given at the Greville abscissae."""
-    problem, x0, _ = build_problem(load_scenario("walk"))
+    problem, x0, _ = build_problem(load_scenario(scenario))
     _, durations = problem.layout.split(x0)
     knots = problem.layout.knots(durations)
     body = problem.body
@@ -29,7 +29,7 @@ def _motion(pelvis_x, knee=-0.3, trunk=-0.1, hip=0.2):
         ctrl[:, ix(f"{s}_knee")], ctrl[:, ix(f"{s}_hip")] = knee, hip
     motion = Motion(problem.scenario, body, knots, ctrl, durations, problem.samples.per_stage)
     kin = Kinematics(body)
-    return motion, realism(motion, kin, ZMPModel.on_slope(kin, 0.0, ())), problem
+    return motion, realism(motion, kin, ZMPModel.on_slope(kin, problem.scenario.slope, ())), problem
 
 
 def test_figures_of_a_constructed_motion():
@@ -60,6 +60,19 @@ def test_figures_of_a_constructed_motion():
     _, along, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=0.0, trunk=-0.1)
     assert along["legs_incline_mean"]["value"] == pytest.approx(np.degrees(0.1), abs=1e-6)
     assert along["jackknife_max"]["value"] == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("lean", [0.0, 0.2])
+def test_leans_on_a_slope_are_from_gravity_vertical(lean):
+    """On climb-0.5's slope a body whose straight legs and trunk lean ``lean`` forward of the plumb line
+    (trunk = -(slope + lean) in the ground frame, hip and knee 0) has trunk lean, legs incline and whole-body
+    incline ``lean`` and no jackknife.  Control: the legs' incline is not the one from the ground normal."""
+    slope = load_scenario("climb-0.5").slope
+    _, r, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=0.0, trunk=-(slope + lean), scenario="climb-0.5")
+    assert r["trunk_lean_mean"]["value"] == pytest.approx(np.degrees(lean), abs=1e-6)
+    assert r["legs_incline_mean"]["value"] == pytest.approx(np.degrees(lean), abs=1e-6)
+    assert r["jackknife_max"]["value"] == pytest.approx(0.0, abs=1e-6)
+    assert abs(r["legs_incline_mean"]["value"] - np.degrees(slope + lean)) > 20.0
 
 
 def test_torques_per_kg_are_the_inverse_dynamics_peaks_over_the_mass():

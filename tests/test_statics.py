@@ -44,6 +44,25 @@ def test_the_best_posture_is_what_it_claims():
     assert min(x - m, toe[0] - m - x) == pytest.approx(b.zmp_margin_m, abs=1e-9)
 
 
+@pytest.mark.parametrize("slope", [0.4, -0.4])
+def test_the_reported_leans_are_from_gravity_vertical_on_a_slope(slope):
+    """On a slope the best posture's trunk lean and stance-leg incline are angles from the plumb line:
+    recomputed by rotating the posture's points from the ground frame into the gravity frame."""
+    sc = replace(load_scenario("walk"), slope=slope)
+    b = scenario_balance(sc)
+    body = sc.body()
+    kin = Kinematics(body)
+    pos = kin.evaluate(b.posture[None]).pos[0]
+    c, s = np.cos(slope), np.sin(slope)
+    world = pos @ np.array([[c, s], [-s, c]])          # ground -> gravity frame (the plumb line is +y there)
+    up = np.array([0.0, -1.0]) @ np.array([[c, s], [-s, c]]).T
+    assert np.allclose(gravity_vector(slope) / np.linalg.norm(gravity_vector(slope)), up)
+    leg = world[kin.index["hip"]] - world[kin.index["l_ankle"]]
+    trunk = world[kin.index["shoulder"]] - world[kin.index["hip"]]
+    assert b.legs_incline_rad == pytest.approx(np.arctan2(leg[0], leg[1]), abs=1e-9)
+    assert b.trunk_lean_rad == pytest.approx(np.arctan2(trunk[0], trunk[1]), abs=1e-9)
+
+
 def test_the_push_limit_separates_feasible_from_infeasible():
     """With the 40 deg weight-bearing dorsiflexion a standing posture keeps the ZMP on the foot past the
     friction limit, so friction binds: 0.9 x 1.0 x 785 N = 706 N."""
