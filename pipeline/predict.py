@@ -37,6 +37,9 @@ class Prediction:
     phases: list
     strategy: dict
     statics: StaticBalance | None = None
+    #: ``(factor, x)``: the largest fraction of the loads and slope the load continuation solved, and that
+    #: motion (a design vector of ``problem``'s layout), when the whole load was not (None otherwise)
+    partial: tuple[float, np.ndarray] | None = None
 
 
 def options_for(scenario: Scenario) -> Options:
@@ -140,7 +143,7 @@ def _shifted(log, offset: int):
 
 
 def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations: int, tolerance: float, log,
-                  offset: int, deadline: float | None = None) -> tuple[SolveResult, list, float]:
+                  offset: int, deadline: float | None = None) -> tuple[SolveResult, list, float, np.ndarray | None]:
     """Solve with the loads and slope scaled from 0 up to 1, each step started from the last one solved.
 
     The unloaded problem is solved first from its own generic initial guess
@@ -150,15 +153,15 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     again, for at most ``CONTINUATION_MAX_STEPS`` steps and
     ``CONTINUATION_MAX_ITERATIONS`` iterations.  Every later step solves the
     full problem with the scaled loads and slope and the scenario's own
-    posture reference (the unloaded one has its own).  Returns the last result, the phase records and the largest factor
-    solved (0 when even the unloaded problem failed).
+    posture reference (the unloaded one has its own).  Returns the last result, the phase records, the largest factor
+    solved (0 when even the unloaded problem failed) and its motion (None then).
     """
     phases: list = []
     unloaded, x0, _ = build_problem(scaled_scenario(scenario, 0.0))
     result, parts = _direct(unloaded, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += [dict(p, phase=f"continuation 0: {p['phase']}") for p in parts]
     if not result.converged:
-        return result, phases, 0.0
+        return result, phases, 0.0, None
     solved, x, step = 0.0, result.x, CONTINUATION_FIRST_STEP
     offset += result.iterations
     last = result
@@ -176,7 +179,7 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
         budget -= res.iterations
         phases.append(_phase(f"continuation {factor:.4g}", res))
         if res.status.value in STOPPED:
-            return res, phases, solved
+            return res, phases, solved, x
         if res.converged:
             solved, x, last = factor, res.x, res
             if solved == 1.0:
@@ -187,7 +190,7 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
             step *= 0.5
             if step < CONTINUATION_MIN_STEP:
                 break
-    return last, phases, solved
+    return last, phases, solved, x
 
 
 #: BLAS threads during a prediction.  Its products are small (a few thousand rows by 11-13 columns), where
@@ -283,12 +286,12 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
         strategy["name"] = "warm-start, then direct"
         result = replace(result, iterations=result.iterations + warm.iterations,
                          evaluations=result.evaluations + warm.evaluations)
-    statics = None
+    statics, partial = None, None
     if not result.converged and result.status.value not in (*STOPPED, "failed"):
         statics = static_check(scenario, problem)
         loaded = bool(scenario.loads) or scenario.slope != 0.0
         if loaded and (statics is None or statics.feasible):
-            cont, steps, solved = _continuation(scenario, problem, backend, iterations, tolerance, log,
+            cont, steps, solved, solved_x = _continuation(scenario, problem, backend, iterations, tolerance, log,
                                                 result.iterations, deadline)
             phases += steps
             iterations_all = result.iterations + sum(p["iterations"] for p in steps)
@@ -301,9 +304,10 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                            else "the load continuation did not solve even the unloaded problem")
                 result = replace(result, message=f"{result.message}; {reached}")
                 strategy = {"name": "direct, then load-continuation", "load_factor_solved": solved}
+                partial = (solved, solved_x) if solved > 0 else None
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
-                      time.perf_counter() - begin, backend, checks, phases, strategy, statics)
+                      time.perf_counter() - begin, backend, checks, phases, strategy, statics, partial)
 
 
 def _phase(name: str, res: SolveResult) -> dict:

@@ -122,6 +122,57 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
             "stance_height_max_m": float(height), "stance_slip_max_mps": float(slip), "grid_step_s": step}
 
 
+#: A coordinate within this of a limit is "at" it (``partial_limits``) [rad, or m for the pelvis].
+AT_LIMIT = np.radians(1.0)
+#: Shares of the motion's time at a limit that ``partial_limits`` names (smaller ones are left out).
+AT_LIMIT_SHARE = 0.05
+
+
+def partial_limits(problem, factor: float, x: np.ndarray) -> list[str]:
+    """What binds in the motion the load continuation solved at ``factor`` of the loads and slope, when it
+    could not solve them whole: the coordinates it holds at a limit of their range, with the share of the
+    time (``AT_LIMIT``, ``AT_LIMIT_SHARE``, on ``pipeline.realism.GRID_HZ``), and the scenario's limits it
+    presses against there (``binding_limits`` of the scaled problem).  Empty when ``factor`` is 0.
+    """
+    from pipeline.formulation import Problem
+    from pipeline.motion import Motion
+    from pipeline.predict import scaled_scenario
+    from pipeline.realism import GRID_HZ
+
+    if factor <= 0.0:
+        return []
+    scaled = Problem(scaled_scenario(problem.scenario, factor), problem.body, problem.options,
+                     reference=problem.reference)
+    motion = Motion.of_solution(scaled, x)
+    t = np.linspace(0.0, motion.total_time, max(3, int(round(motion.total_time * GRID_HZ)) + 1))
+    q, _, _ = motion.state(t)
+    body = problem.body
+    held = []
+    for i, name in enumerate(body.coordinates):
+        for bound, side in ((body.lower[i], "lower"), (body.upper[i], "upper")):
+            if np.isfinite(bound):
+                share = float(np.mean(np.abs(q[:, i] - bound) <= AT_LIMIT))
+                if share >= AT_LIMIT_SHARE:
+                    value = f"{bound:g} m" if name.startswith("pelvis") else f"{np.degrees(bound):.0f} deg"
+                    held.append((share, f"{name} at its {side} limit ({value}) {100 * share:.0f} %"))
+    parts = [f"{ld.point} {factor * ld.force[0]:+.0f}, {factor * ld.force[1]:+.0f} N" for ld in
+             problem.scenario.loads if any(ld.force)]
+    parts += [f"{factor * ld.mass:.3g} kg at {ld.point}" for ld in problem.scenario.loads if ld.mass]
+    if problem.scenario.slope:
+        parts.append(f"slope {factor * problem.scenario.slope:+.3g} rad")
+    loads = "; ".join(parts)
+    what = f"{factor:.3g} of the loads and slope" + (f" ({loads})" if loads else "")
+    out = []
+    if held:
+        out.append(f"the largest load the continuation solved, {what}, already holds "
+                   + ", ".join(text for _, text in sorted(held, reverse=True))
+                   + " of the time: the joint ranges leave little room for the whole load")
+    else:
+        out.append(f"the largest load the continuation solved is {what}; no joint is held at a limit there")
+    out += [f"at {factor:.3g} of the loads: {text}" for text in binding_limits(scaled, x)]
+    return out
+
+
 def diagnosis(problem, statics=None) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
 
@@ -226,6 +277,8 @@ def write_results(prediction, out_dir) -> dict:
     tau = plan_torques(problem, ev).actuated(problem.body)           # trajectory.csv and result.json
     causes = [] if res.converged else diagnosis(problem, prediction.statics)
     diagnosed = bool(causes)
+    if not res.converged and prediction.partial is not None:
+        causes += partial_limits(problem, *prediction.partial)
     summary = {
         "status": res.status.value,
         "converged": res.converged,

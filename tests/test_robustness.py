@@ -98,3 +98,19 @@ def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
                for cause in doc["diagnosis"]), doc["diagnosis"]
     assert json.loads((tmp_path / "run" / "result.json").read_text())["statics"]["feasible"] is False
     assert pred.strategy["name"] == "direct"              # statics say no: no continuation is tried
+
+
+def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(tmp_path):
+    """600 N at the shoulder: within the statics (706 N; standing reaches the toe up to 624 N), but the solve
+    stops infeasible (the feasible edge lies between 550 and 575 N, README).  The diagnosis says how far the
+    continuation got and which joint ranges that motion already uses up."""
+    from validate.mjcf import write_run
+
+    scenario = _push_500(name="push-600", loads=(AppliedLoad("shoulder", (-600.0, 0.0)),))
+    pred = predict(scenario)
+    assert pred.result.status.value == "infeasible"
+    assert pred.statics is not None and pred.statics.feasible
+    assert pred.partial is not None and 0.5 <= pred.partial[0] < 1.0
+    doc = write_run(pred, tmp_path / "run")
+    first = doc["diagnosis"][0]
+    assert first.startswith("the largest load the continuation solved") and "ankle at its upper limit" in first

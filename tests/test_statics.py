@@ -143,3 +143,23 @@ def test_the_reach_limit_lies_below_the_static_limit_and_separates_reaching_from
     assert 0.0 < reach < factor
     assert max(at_reach.reach_gaps()) <= 0.0
     assert _reach(250.0 * reach + 10.0).reach_gaps()[1] > 0.0
+
+
+def test_the_partial_diagnosis_names_the_joints_held_at_a_limit():
+    """``results.partial_limits`` on push-250's generic guess with the trunk pinned at its lower limit (flat
+    forward) names the trunk at that limit all of the time, with the scaled load; control: the guess itself,
+    whose trunk leans less, does not name the trunk."""
+    from pipeline.predict import build_problem
+    from pipeline.results import partial_limits
+
+    problem, x0, _ = build_problem(load_scenario("push-250"))
+    body = problem.body
+    lay = problem.layout
+    ctrl, durations = lay.split(x0)
+    pinned = ctrl.copy()
+    pinned[:, body.coordinate_index("trunk")] = body.lower[body.coordinate_index("trunk")]
+    notes = partial_limits(problem, 0.5, lay.join(pinned, durations))
+    assert "trunk at its lower limit (-90 deg) 100 %" in notes[0], notes
+    assert "0.5 of the loads and slope (shoulder -125, +0 N)" in notes[0]
+    assert not any("trunk at its" in n for n in partial_limits(problem, 0.5, x0))
+    assert partial_limits(problem, 0.0, x0) == []
