@@ -24,7 +24,6 @@ It assumes limbs that are straight in the neutral pose (true of ``human13``).
 from __future__ import annotations
 
 import bisect
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_banded
@@ -34,6 +33,7 @@ from pipeline.body import Body
 from pipeline.bspline import basis_samples
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
+from pipeline.limbs import Geometry, rot, rotated, smoothsteps, two_links
 from pipeline.scenario import Scenario
 from pipeline.stepping import FOOT_OF, footsteps, stages
 from pipeline.zmp import ZMPModel
@@ -70,59 +70,12 @@ def initial_durations(scenario: Scenario) -> np.ndarray:
     return np.clip(scale * nominal, lo, hi)
 
 
-def _rot(phi: float) -> np.ndarray:
-    c, s = np.cos(phi), np.sin(phi)
-    return np.array([[c, -s], [s, c]])
-
-
-def _smoothstep(u: float) -> float:
-    u = min(max(u, 0.0), 1.0)
-    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
-
-
-def two_link(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: float) -> tuple[float, float]:
-    """Absolute angles (from the downward vertical, CCW) of a two-link chain reaching ``target``.
-
-    ``bend = +1`` puts the middle joint ahead of the base-target line (a knee),
-    ``-1`` behind it (an elbow).  Out of reach, the chain points at the target.
-    """
-    d_vec = target - base
-    d = min(max(float(np.linalg.norm(d_vec)), abs(l1 - l2) + 1e-9), (l1 + l2) * (1 - 1e-9))
-    psi = np.arctan2(d_vec[0], -d_vec[1])
-    gamma = np.arccos(np.clip((l1 ** 2 + d ** 2 - l2 ** 2) / (2 * l1 * d), -1.0, 1.0))
-    a1 = psi + bend * gamma
-    mid = base + l1 * np.array([np.sin(a1), -np.cos(a1)])
-    e = target - mid
-    a2 = np.arctan2(e[0], -e[1]) if np.linalg.norm(e) > 1e-12 else a1
-    return float(a1), float(a2)
-
-
-@dataclass
-class _Geometry:
-    """Limb lengths and foot points of a body [m]."""
-
-    thigh: float
-    shank: float
-    upper_arm: float
-    forearm: float
-    heel: np.ndarray
-    toe: np.ndarray
-    trunk: float
-
-    @classmethod
-    def of(cls, body: Body) -> _Geometry:
-        def length(point):
-            return float(np.linalg.norm(body.local_point(point)))
-        return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
-                   body.local_point("r_heel"), body.local_point("r_toe"), length("shoulder"))
-
-
 class Template:
     """The gait template of a scenario as a function of time (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, body: Body, durations: np.ndarray) -> None:
         self.scenario, self.body = scenario, body
-        self.geo = _Geometry.of(body)
+        self.geo = Geometry.of(body)
         self.kin = Kinematics(body)
         self.stages = stages(scenario.pattern)
         self.durations = np.asarray(durations, float)
@@ -154,26 +107,35 @@ class Template:
         """Ankle position [m] and foot angle [rad] of foot ``side`` ('l' or 'r') at time ``t``."""
         key = (side, float(t), self.origin, self.step)
         if key not in self._foot_cache:
-            self._foot_cache[key] = self._foot(side, float(t))
+            ankle, phi = self.feet(side, np.array([float(t)]))
+            self._foot_cache[key] = ankle[0], float(phi[0])
         return self._foot_cache[key]
 
-    def _foot(self, side: str, t: float) -> tuple[np.ndarray, float]:
-        j = self._stage(t)
+    def feet(self, side: str, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``foot`` at each of the times ``t`` (n,): ankle positions (n, 2) [m] and foot angles (n,) [rad]."""
+        t = np.asarray(t, float)
+        j = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.stages) - 1)
         u = (t - self.times[j]) / self.durations[j]
-        kind, *plan = self._foot_plan(side, j)
-        if kind == "flat":
-            return plan[0], 0.0
-        if kind == "heel":
-            phi = LANDING_FOOT_ANGLE * (1.0 - _smoothstep(u))
-            return plan[0] - _rot(phi) @ self.geo.heel, phi
-        if kind == "toe":
-            phi = PUSHOFF_FOOT_ANGLE * _smoothstep(u)
-            return plan[0] - _rot(phi) @ self.geo.toe, phi
-        lift, land, t_lift, t_land = plan
-        v = (t - t_lift) / (t_land - t_lift)
-        s = _smoothstep(v)
-        ankle = lift + s * (land - lift) + np.array([0.0, SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2])
-        return ankle, PUSHOFF_FOOT_ANGLE + s * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+        ankle, phi = np.empty((len(t), 2)), np.empty(len(t))
+        for stage in np.unique(j):
+            m = j == stage
+            kind, *plan = self._foot_plan(side, int(stage))
+            if kind == "flat":
+                ankle[m], phi[m] = plan[0], 0.0
+            elif kind == "heel":
+                phi[m] = LANDING_FOOT_ANGLE * (1.0 - smoothsteps(u[m]))
+                ankle[m] = plan[0] - rotated(phi[m], self.geo.heel)
+            elif kind == "toe":
+                phi[m] = PUSHOFF_FOOT_ANGLE * smoothsteps(u[m])
+                ankle[m] = plan[0] - rotated(phi[m], self.geo.toe)
+            else:
+                lift, land, t_lift, t_land = plan
+                v = (t[m] - t_lift) / (t_land - t_lift)
+                sm = smoothsteps(v)
+                ankle[m] = lift + sm[:, None] * (land - lift)
+                ankle[m, 1] += SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2
+                phi[m] = PUSHOFF_FOOT_ANGLE + sm * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+        return ankle, phi
 
     def _foot_plan(self, side: str, j: int) -> tuple:
         """What foot ``side`` does in stage ``j``, with the constants of ``_foot``: ``("flat", ankle)``,
@@ -201,8 +163,8 @@ class Template:
             t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
             t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
             lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])
-                    - _rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe)
-            land = np.array([self._heel(order_after), 0.0]) - _rot(LANDING_FOOT_ANGLE) @ self.geo.heel
+                    - rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe)
+            land = np.array([self._heel(order_after), 0.0]) - rot(LANDING_FOOT_ANGLE) @ self.geo.heel
             plan = ("swing", lift, land, t_lift, t_land)
         self._plan_cache[key] = plan
         return plan
@@ -211,7 +173,7 @@ class Template:
         """Position of a foot point (``l_heel`` etc.) at time t [m]."""
         side, what = point.split("_")
         ankle, phi = self.foot(side, t)
-        return ankle + _rot(phi) @ (self.geo.heel if what == "heel" else self.geo.toe)
+        return ankle + rot(phi) @ (self.geo.heel if what == "heel" else self.geo.toe)
 
     def support_centre(self, t: float) -> float:
         st = self.stages[self._stage(t)]
@@ -268,16 +230,18 @@ class Template:
         self.origin, self.step = float(sol[0]), float(sol[1])
 
     # --- whole body ---------------------------------------------------------------------
-    def _pelvis_height(self, x_pelvis: float, t: float) -> float:
-        """As high as the stance legs reach at time t (to LEG_REACH of their length)."""
-        heights = []
-        down = {FOOT_OF[p] for p in self.stages[self._stage(t)].contact}
-        for side in sorted(down):
-            ankle, _ = self.foot(side, t)
-            reach = LEG_REACH * self.leg
-            dx = min(abs(x_pelvis - ankle[0]), 0.99 * reach)
-            heights.append(ankle[1] + np.sqrt(reach ** 2 - dx ** 2))
-        return float(min(heights))
+    def _pelvis_heights(self, x_pelvis: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """As high as the stance legs reach at the times ``t`` (to LEG_REACH of their length), for the pelvis
+        at ``x_pelvis`` (both (n,)) [m]."""
+        j = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.stages) - 1)
+        reach = LEG_REACH * self.leg
+        heights = np.full(len(t), np.inf)
+        for side in ("l", "r"):
+            down = np.array([any(FOOT_OF[p] == side for p in st.contact) for st in self.stages])[j]
+            ankle, _ = self.feet(side, t[down])
+            dx = np.minimum(np.abs(x_pelvis[down] - ankle[:, 0]), 0.99 * reach)
+            heights[down] = np.minimum(heights[down], ankle[:, 1] + np.sqrt(reach ** 2 - dx ** 2))
+        return heights
 
     def legs_incline(self) -> float:
         """Incline of the stance legs from the ground normal [rad], forward positive, for the lean.
@@ -312,53 +276,58 @@ class Template:
 
     def pose(self, t: float) -> np.ndarray:
         """Generalized coordinates q (13,) of the template at time t."""
+        return self.poses(np.array([float(t)]))[0]
+
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """Generalized coordinates q (n, 13) of the template at the times ``t`` (n,)."""
         body = self.body
-        x_p = self._pelvis_x(t)
-        times = np.clip(t + np.linspace(-0.1, 0.1, 9), 0.0, self.times[-1])
-        xs = self._pelvis_xs(times).tolist()
-        reach = [self._pelvis_height(x, s) for x, s in zip(xs, times.tolist(), strict=True)]
-        y_p = min(float(np.mean(reach)), reach[len(reach) // 2])
+        t = np.asarray(t, float).ravel()
+        n = len(t)
+        ix = body.coordinate_index
+        x_p = self._pelvis_xs(t)
+        times = np.clip(t[:, None] + np.linspace(-0.1, 0.1, 9)[None, :], 0.0, self.times[-1])
+        reach = self._pelvis_heights(self._pelvis_xs(times.ravel()), times.ravel()).reshape(n, 9)
+        y_p = np.minimum(reach.mean(axis=1), reach[:, 4])
         trunk = self.world_down - self.lean
-        q = np.zeros(body.n_coordinates)
-        q[body.coordinate_index("pelvis_x")] = x_p
-        q[body.coordinate_index("pelvis_y")] = y_p
-        q[body.coordinate_index("trunk")] = trunk
-        hip = np.array([x_p, y_p])
+        q = np.zeros((n, body.n_coordinates))
+        q[:, ix("pelvis_x")], q[:, ix("pelvis_y")], q[:, ix("trunk")] = x_p, y_p, trunk
+        hip = np.stack([x_p, y_p], axis=1)
         thigh_angles = {}
         for side in ("r", "l"):
-            ankle, phi = self.foot(side, t)
-            a1, a2 = two_link(hip, ankle, self.geo.thigh, self.geo.shank, +1.0)
+            ankle, phi = self.feet(side, t)
+            a1, a2 = two_links(hip, ankle, self.geo.thigh, self.geo.shank, +1.0)
             thigh_angles[side] = a1
-            q[body.coordinate_index(f"{side}_hip")] = a1 - trunk
-            q[body.coordinate_index(f"{side}_knee")] = a2 - a1
-            q[body.coordinate_index(f"{side}_ankle")] = phi - a2
+            q[:, ix(f"{side}_hip")] = a1 - trunk
+            q[:, ix(f"{side}_knee")] = a2 - a1
+            q[:, ix(f"{side}_ankle")] = phi - a2
         shoulder = hip + self.geo.trunk * np.array([-np.sin(trunk), np.cos(trunk)])
         mean_thigh = 0.5 * (thigh_angles["r"] + thigh_angles["l"])
         for side in ("r", "l"):
-            target = self._hand_target(f"{side}_hand", t)
+            target = self._hand_targets(f"{side}_hand", t)
             if target is not None:
-                a1, a2 = two_link(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
+                a1, a2 = two_links(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
             else:
                 a1 = self.world_down - ARM_SWING * (thigh_angles[side] - mean_thigh)
                 a2 = a1 + ELBOW_FLEXION
-            q[body.coordinate_index(f"{side}_shoulder")] = a1 - trunk
-            q[body.coordinate_index(f"{side}_elbow")] = a2 - a1
+            q[:, ix(f"{side}_shoulder")] = a1 - trunk
+            q[:, ix(f"{side}_elbow")] = a2 - a1
         return q
 
-    def _hand_target(self, hand: str, t: float) -> np.ndarray | None:
-        """A hand's boundary target at the start/end, blended linearly in between [m]."""
+    def _hand_targets(self, hand: str, t: np.ndarray) -> np.ndarray | None:
+        """A hand's boundary target at the start/end, blended linearly in between, at the times ``t`` (n, 2)
+        [m]; None when the scenario gives the hand no target."""
         targets = {bc.at: bc for bc in self.scenario.boundary if bc.point == hand and bc.x is not None
                    and bc.y is not None}
         if not targets:
             return None
         start, end = targets.get("start"), targets.get("end")
         start, end = start or end, end or start
-        u = t / self.times[-1]
+        u = (t / self.times[-1])[:, None]
         return (1 - u) * np.array([start.x, start.y]) + u * np.array([end.x, end.y])
 
     def _static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Static ZMP [m], CoM [m] and pelvis x [m] of the template poses at ``times``."""
-        q = np.array([self.pose(t) for t in times])
+        q = self.poses(times)
         zero = np.zeros_like(q)
         zmp = self.zmp_model.evaluate(q, zero, zero).x
         com = self.kin.center_of_mass(q)
@@ -430,7 +399,7 @@ def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndar
     span = np.repeat(np.arange(3, 3 + n_spans), FIT_SAMPLES_PER_SPAN)
     frac = np.tile(np.linspace(0.0, 1.0, FIT_SAMPLES_PER_SPAN), n_spans)
     basis = basis_samples(knots, None, span, frac)
-    poses = np.array([template.pose(t) for t in basis.t])
+    poses = template.poses(basis.t)
     ctrl, *_ = np.linalg.lstsq(basis.dense(layout.n_ctrl), poses, rcond=None)
     x = layout.join(ctrl, durations)
     return np.clip(x, lower, upper), template
@@ -439,4 +408,4 @@ def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndar
 def reference_poses(template: Template, samples) -> np.ndarray:
     """Template poses at each sample's stage fraction (n_samples, 13): the posture reference."""
     t = template.times[samples.stage] + samples.p / samples.per_stage * template.durations[samples.stage]
-    return np.array([template.pose(s) for s in t])
+    return template.poses(t)

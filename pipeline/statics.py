@@ -314,7 +314,8 @@ def static_balance(body: Body, slope: float, loads, friction: float, zmp_margin:
     pos, _ = problem._feet(q)
     ankle = pos[problem.slot[f"{STANCE}_ankle"]]
     hip = q[[body.coordinate_index("pelvis_x"), body.coordinate_index("pelvis_y")]]
-    legs = float(np.arctan2(hip[0] - ankle[0], hip[1] - ankle[1])) - slope     # gravity frame (the plumb line leans +slope)
+    # from gravity-vertical: the plumb line leans forward by the slope in the ground frame
+    legs = float(np.arctan2(hip[0] - ankle[0], hip[1] - ankle[1])) - slope
     trunk_lean = -(float(q[body.coordinate_index("trunk")]) + slope)
     heel = pos[problem.slot[f"{STANCE}_heel"]]
     com_height = float(problem.kin.center_of_mass(q[None])[0, 1] - heel[1])

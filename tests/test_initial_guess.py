@@ -55,3 +55,28 @@ def test_a_push_leans_the_template_forward_more_for_a_larger_load():
     leans = [Template(s, s.body(), initial_durations(s)).lean
              for s in (load_scenario(n) for n in ("walk", "push-250", "push-500"))]
     assert leans[0] < leans[1] < leans[2]
+
+
+def test_two_links_reach_the_targets_with_the_middle_joint_on_the_asked_side():
+    """Vectorized two-link IK: the chain's end is at each reachable target; ``bend`` +1 puts the middle joint
+    ahead of the base-target line (a knee), -1 behind it (an elbow); a target out of reach is pointed at."""
+    from pipeline.limbs import two_links
+
+    rng = np.random.default_rng(3)
+    base = rng.normal(size=(50, 2))
+    angle, dist = rng.uniform(-np.pi, np.pi, 50), rng.uniform(0.1, 0.8, 50)
+    target = base + dist[:, None] * np.stack([np.sin(angle), -np.cos(angle)], axis=1)
+    for bend in (+1.0, -1.0):
+        a1, a2 = two_links(base, target, 0.45, 0.4, bend)
+        mid = base + 0.45 * np.stack([np.sin(a1), -np.cos(a1)], axis=1)
+        end = mid + 0.4 * np.stack([np.sin(a2), -np.cos(a2)], axis=1)
+        np.testing.assert_allclose(end, target, atol=1e-9)
+        d, m = target - base, mid - base
+        side = d[:, 0] * m[:, 1] - d[:, 1] * m[:, 0]   # > 0: ahead of a downward base -> target line
+        assert np.all(np.sign(side) == bend)
+    a1p, _ = two_links(base, target, 0.45, 0.4, +1.0)
+    a1m, _ = two_links(base, target, 0.45, 0.4, -1.0)
+    assert np.all(np.abs(np.angle(np.exp(1j * (a1p - a1m)))) > 1e-3)   # the two bends differ
+    far = base + 2.0 * (target - base) / dist[:, None]
+    a1, a2 = two_links(base, far, 0.45, 0.4, +1.0)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (a1 - a2))), 0.0, atol=1e-3)   # straight, at the target

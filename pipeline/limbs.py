@@ -1,0 +1,67 @@
+"""The template's limb geometry: limb lengths, rotations and two-link inverse kinematics (vectorized).
+
+Used by ``pipeline.initial_guess`` to pose the legs and arms of the gait
+template; angles are absolute, from the downward vertical, CCW [rad].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.body import Body
+
+
+def rot(phi: float) -> np.ndarray:
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def smoothsteps(u: np.ndarray) -> np.ndarray:
+    """The quintic smooth step ``u^3 (10 - 15 u + 6 u^2)`` of each element, ``u`` clipped to [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+
+
+def rotated(phi: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``rot(phi_i) @ v`` for each angle (n,) -> (n, 2)."""
+    c, s = np.cos(phi), np.sin(phi)
+    return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=1)
+
+
+def two_links(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: float) -> tuple[np.ndarray, np.ndarray]:
+    """Absolute angles (n,), (n,) (from the downward vertical, CCW) of two-link chains from each row of
+    ``base`` reaching the same row of ``target`` (n, 2).
+
+    ``bend = +1`` puts the middle joint ahead of the base-target line (a knee),
+    ``-1`` behind it (an elbow).  Out of reach, the chain points at the target.
+    """
+    d_vec = target - base
+    d = np.clip(np.sqrt(d_vec[:, 0] ** 2 + d_vec[:, 1] ** 2), abs(l1 - l2) + 1e-9, (l1 + l2) * (1 - 1e-9))
+    psi = np.arctan2(d_vec[:, 0], -d_vec[:, 1])
+    gamma = np.arccos(np.clip((l1 ** 2 + d ** 2 - l2 ** 2) / (2 * l1 * d), -1.0, 1.0))
+    a1 = psi + bend * gamma
+    e = target - (base + l1 * np.stack([np.sin(a1), -np.cos(a1)], axis=1))
+    a2 = np.where(np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2) > 1e-12, np.arctan2(e[:, 0], -e[:, 1]), a1)
+    return a1, a2
+
+
+@dataclass
+class Geometry:
+    """Limb lengths and foot points of a body [m]."""
+
+    thigh: float
+    shank: float
+    upper_arm: float
+    forearm: float
+    heel: np.ndarray
+    toe: np.ndarray
+    trunk: float
+
+    @classmethod
+    def of(cls, body: Body) -> Geometry:
+        def length(point):
+            return float(np.linalg.norm(body.local_point(point)))
+        return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
+                   body.local_point("r_heel"), body.local_point("r_toe"), length("shoulder"))
