@@ -17,6 +17,34 @@ from pipeline.errors import InputError
 SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
+class DuplicateKey(yaml.YAMLError):
+    """A mapping that names one key twice (YAML would silently keep the last value)."""
+
+    def __init__(self, key: Any, first: int, second: int) -> None:
+        super().__init__(f"duplicate key {key!r}")
+        self.key, self.first, self.second = key, first, second
+
+
+class _StrictLoader(SAFE_LOADER):
+    """Safe loading that refuses a key given twice in one mapping (merge keys ``<<`` may still override)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                line = key_node.start_mark.line + 1
+                try:
+                    if key in seen:
+                        raise DuplicateKey(key, seen[key], line)
+                    seen[key] = line
+                except TypeError:                  # an unhashable key: the constructor says so below
+                    continue
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: Path) -> Any:
     """Read a YAML file with safe loading; unreadable or malformed -> InputError."""
     try:
@@ -26,7 +54,10 @@ def read_yaml(path: Path) -> Any:
     except UnicodeDecodeError:
         raise InputError(str(path), "", "expected a UTF-8 text file") from None
     try:
-        return yaml.load(text, Loader=SAFE_LOADER)
+        return yaml.load(text, Loader=_StrictLoader)
+    except DuplicateKey as exc:
+        where = f"on line {exc.first}" if exc.first == exc.second else f"on lines {exc.first} and {exc.second}"
+        raise InputError(str(path), str(exc.key), f"given twice ({where}); expected each key once") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -105,6 +105,8 @@ def test_a_target_no_body_can_reach_is_an_input_error(tmp_path, capsys):
     ("mass: 80.0", "mass: !!float x", "invalid YAML"),
     ("mass: 80.0", "mass: !!bool maybe", "invalid YAML"),
     ("mass: 80.0", "mass: !!timestamp never", "invalid YAML"),
+    ("samples_per_stage: 10", "samples_per_stage: 10\nsamples_per_stage: 12", "samples_per_stage: given twice"),
+    ("mass: 80.0", "mass: 80.0, mass: 60.0", "mass: given twice (on line"),
 ])
 def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
     from pipeline.cli import main
@@ -116,6 +118,17 @@ def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, caps
     assert main(["optimize", str(path), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(path) in err and field in err and "Traceback" not in err
+
+
+def test_merge_keys_may_still_override_and_a_single_key_is_no_duplicate(tmp_path):
+    """Control of the duplicate-key check: YAML merge keys (``<<``) override as YAML says, and a document
+    with each key once loads as before."""
+    from pipeline.schema import read_yaml
+
+    path = tmp_path / "merge.yaml"
+    path.write_text("base: &b {x: 1, y: 2}\nc:\n  <<: *b\n  x: 3\n")
+    assert read_yaml(path) == {"base": {"x": 1, "y": 2}, "c": {"x": 3, "y": 2}}
+    assert read_yaml(scenario_path("walk"))["samples_per_stage"] == 10
 
 
 def test_a_body_model_without_strength_is_an_input_error_once_effort_is_on(tmp_path, capsys):
