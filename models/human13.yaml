@@ -183,6 +183,8 @@ mujoco:
   contact_radius: 0.005      # m
   contact_solref: [0.002, 1.0]
   contact_solimp: [0.99, 0.999, 0.0005, 0.5, 2.0]
+  friction_cone: elliptic    # [elliptic] or pyramidal (MuJoCo's default)
+  impratio: 10.0             # [10] frictional / normal impedance: soft friction creeps less (MuJoCo's default 1)
   segment_radius: 0.02       # m, drawn capsules (collide with the floor only: a fall)
   timestep: 0.00025          # s (0.5 ms replays push-250 with 3.1 cm CoP-ZMP RMS, 0.25 ms with 2.1 cm)
   servo_kp: 2000.0           # N m/rad

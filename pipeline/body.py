@@ -321,11 +321,21 @@ def _parse_com(r: Reader, s: dict, f: str, points: dict, height: float) -> np.nd
 #: MuJoCo settings of a body model: key -> number of values (1 = a scalar).
 MUJOCO_KEYS = {"point_inertia": 1, "contact_radius": 1, "contact_solref": 2, "contact_solimp": 5,
                "segment_radius": 1, "timestep": 1, "servo_kp": 1, "servo_kv": 1}
+#: Optional MuJoCo settings and the values a body model that omits them gets (those of ``human13``): the friction
+#: cone (``pyramidal`` or ``elliptic``) and the ratio of frictional to normal constraint impedance.  MuJoCo's soft
+#: friction lets a stance foot creep below the friction limit; its defaults (pyramidal, 1) let a 70 kg body pushing
+#: 500 N slide 11 mm in the replay (limit 10 mm) at |F_t|/F_n 0.94 of 1.0, elliptic at 10 kept it to 7 mm and lowered
+#: every heavy push's slip by 10-40 %, the other figures unchanged (README, "The MuJoCo model").
+MUJOCO_OPTIONAL = {"friction_cone": "elliptic", "impratio": 10.0}
+FRICTION_CONES = ("pyramidal", "elliptic")
 
 
 def _parse_mujoco(r: Reader, doc: object) -> dict:
-    mj = r.mapping(doc, "mujoco", set(MUJOCO_KEYS), set(MUJOCO_KEYS))
-    out: dict[str, object] = {}
+    mj = r.mapping(doc, "mujoco", set(MUJOCO_KEYS) | set(MUJOCO_OPTIONAL), set(MUJOCO_KEYS))
+    out: dict[str, object] = {
+        "friction_cone": r.string(mj.get("friction_cone", MUJOCO_OPTIONAL["friction_cone"]), "mujoco.friction_cone",
+                                  FRICTION_CONES),
+        "impratio": r.number(mj.get("impratio", MUJOCO_OPTIONAL["impratio"]), "mujoco.impratio", 1.0)}
     for key, count in MUJOCO_KEYS.items():
         f = f"mujoco.{key}"
         if count == 1:

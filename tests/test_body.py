@@ -89,6 +89,25 @@ def test_wrong_types_and_limits(model_doc):
     assert "mujoco.timestep: missing" in _error(doc)
 
 
+def test_the_friction_cone_settings_are_optional_body_data(model_doc):
+    """``mujoco.friction_cone`` and ``mujoco.impratio`` may be given (checked) or left out (human13's values:
+    elliptic, 10, as ``MUJOCO_OPTIONAL`` documents); a bad one is a one-line error naming the field."""
+    from pipeline.body import MUJOCO_OPTIONAL
+
+    assert parse_body(model_doc, "m.yaml").mujoco["friction_cone"] == "elliptic"
+    doc = copy.deepcopy(model_doc)
+    doc["mujoco"].pop("friction_cone"), doc["mujoco"].pop("impratio")
+    mj = parse_body(doc, "m.yaml").mujoco
+    assert (mj["friction_cone"], mj["impratio"]) == (MUJOCO_OPTIONAL["friction_cone"], MUJOCO_OPTIONAL["impratio"])
+    doc["mujoco"]["friction_cone"], doc["mujoco"]["impratio"] = "pyramidal", 1.0
+    mj = parse_body(doc, "m.yaml").mujoco
+    assert (mj["friction_cone"], mj["impratio"]) == ("pyramidal", 1.0)
+    doc["mujoco"]["friction_cone"] = "conical"
+    assert "mujoco.friction_cone: unknown value 'conical'" in _error(doc)
+    doc["mujoco"]["friction_cone"], doc["mujoco"]["impratio"] = "elliptic", 0.5
+    assert "mujoco.impratio" in _error(doc)
+
+
 def test_missing_model_file_is_one_line():
     with pytest.raises(InputError) as info:
         load_body("no_such_body")

@@ -85,6 +85,17 @@ def test_inverse_zmp_detects_a_missing_load(body, default_scenario_fx):
     assert np.abs(ours.x - theirs.zmp).min() > 0.05
 
 
+def test_the_model_has_the_body_models_friction_cone(body, default_scenario_fx):
+    """The MJCF's friction cone and impedance ratio are the body model's (human13: elliptic, 10)."""
+    from dataclasses import replace
+
+    model = build_model(body, default_scenario_fx)
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and model.opt.impratio == 10.0
+    pyramidal = replace(body, mujoco={**body.mujoco, "friction_cone": "pyramidal", "impratio": 1.0})
+    model = build_model(pyramidal, default_scenario_fx)
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and model.opt.impratio == 1.0
+
+
 def test_joint_ranges_are_the_bodys_and_the_floating_base_rotates_freely(body, default_scenario_fx):
     """Every actuated joint carries the body model's range; the base's rotation (``trunk``) and the pelvis
     slides are unlimited: a range there would be a torque or force from the world, which the ground never

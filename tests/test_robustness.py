@@ -59,10 +59,12 @@ NEIGHBOURS = {
     "end target 2.1 m": lambda: _push_500(name="push-500-x2.1", boundary=(
         load_scenario("push-500").boundary[0], replace(load_scenario("push-500").boundary[1], x=2.1))),
     "75 kg body": lambda: _push_500(name="push-500-75kg", mass=75.0),
+    "70 kg body": lambda: _push_500(name="push-500-70kg", mass=70.0),
     "550 N": lambda: _push_500(name="push-550", loads=(AppliedLoad("shoulder", (-550.0, 0.0)),)),
 }
 #: Neighbours that converge but whose replay does not pass yet (none since the 40 deg ankle of issue 12; with 30 deg
-#: the 550 N push and the 75 kg body slipped 3 cm, the ZMP 8-11 cm short of the toe where the support is handed over).
+#: the 550 N push and the 75 kg body slipped 3 cm, the ZMP 8-11 cm short of the toe where the support is handed over;
+#: the 70 kg body slid 11 mm, limit 10, with MuJoCo's pyramidal cone at impratio 1, 7 mm with the elliptic one at 10).
 REPLAY_FAILS: set[str] = set()
 
 

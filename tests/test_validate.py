@@ -161,6 +161,25 @@ def test_a_pushing_motion_validated_without_its_load_fails(push_dir, tmp_path, c
     assert "validation failed:" in capsys.readouterr().err
 
 
+def test_a_push_replayed_on_a_slippery_floor_slides_and_fails(push_dir, tmp_path):
+    """Negative control of the slip check (and of the stiffer friction of the elliptic cone at impratio 10: it
+    must not glue the feet): push-250's plan needs |F_t|/F_n 0.44; on a floor of friction 0.3 (a consistent
+    directory: the scenario and the model both say 0.3) the stance feet slide."""
+    from dataclasses import replace
+
+    from validate.compare import validate_plan
+
+    run = _copy(push_dir, tmp_path / "ice")
+    result = json.loads((run / "result.json").read_text())
+    result["scenario"]["friction"] = 0.3
+    (run / "result.json").write_text(json.dumps(result))
+    icy = replace(load_plan(push_dir).scenario, friction=0.3)
+    write_mjcf(icy.body(), icy, run / "model.xml")
+    validation = validate_plan(load_plan(run))
+    failed = validation.failed()
+    assert "slip_max_m" in failed, failed          # (the realized |F_t|/F_n cannot exceed the floor's 0.3)
+
+
 @pytest.mark.parametrize("name", ["walk", "push-250"])
 def test_run_optimizes_then_validates_end_to_end(name, tmp_path):
     """The issue's CI requirement: optimize + validate from the scenario name, every check passing."""

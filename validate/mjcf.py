@@ -50,6 +50,9 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
     spec.compiler.degree = False
     spec.option.timestep = mj["timestep"]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
+                        "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}[mj["friction_cone"]]
+    spec.option.impratio = float(mj["impratio"])
     spec.option.gravity = to_mj(gravity_vector(scenario.slope, STANDARD_GRAVITY))
     spec.add_text(name=METADATA, data=json.dumps(_metadata(body, scenario), sort_keys=True))
     r_contact = mj["contact_radius"]
