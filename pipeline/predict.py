@@ -150,7 +150,10 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     (a level walk with the same steps and ends); then the factor grows by
     ``CONTINUATION_FIRST_STEP``, and after every failure the step is halved
     (down to ``CONTINUATION_MIN_STEP``), after every success it grows by half
-    again, for at most ``CONTINUATION_MAX_STEPS`` steps and
+    again; a step that would reach a factor that failed before goes halfway
+    to it instead (while more than two smallest steps away: each failed
+    attempt costs the stall rule's 60 iterations, and push-600 retried the
+    whole load three times), for at most ``CONTINUATION_MAX_STEPS`` steps and
     ``CONTINUATION_MAX_ITERATIONS`` iterations.  Every later step solves the
     full problem with the scaled loads and slope and the scenario's own
     posture reference (the unloaded one has its own).  Returns the last result, the phase records, the largest factor
@@ -166,11 +169,14 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     offset += result.iterations
     last = result
     budget = CONTINUATION_MAX_ITERATIONS
+    ceiling = None                                  # the smallest factor that failed (none yet)
     for _ in range(CONTINUATION_MAX_STEPS):
         if budget <= 0:
             break
-        step = min(step, 1.0 - solved)
-        factor = solved + step
+        factor = solved + min(step, 1.0 - solved)
+        if ceiling is not None and factor >= ceiling and ceiling - solved > 2.0 * CONTINUATION_MIN_STEP:
+            factor = 0.5 * (solved + ceiling)       # towards a factor that failed, not at it again from afar
+        step = factor - solved
         target = problem if factor == 1.0 else Problem(scaled_scenario(scenario, factor), problem.body,
                                                        problem.options, reference=problem.reference)
         res = solve(target, x, backend=backend, max_iterations=min(iterations, budget), tolerance=tolerance,
@@ -184,9 +190,11 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
             solved, x, last = factor, res.x, res
             if solved == 1.0:
                 break
+            ceiling = None if ceiling is not None and solved >= ceiling else ceiling
             step *= 1.5
         else:
             last = res if factor == 1.0 else last
+            ceiling = factor if ceiling is None else min(ceiling, factor)
             step *= 0.5
             if step < CONTINUATION_MIN_STEP:
                 break

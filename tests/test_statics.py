@@ -163,3 +163,46 @@ def test_the_partial_diagnosis_names_the_joints_held_at_a_limit():
     assert "0.5 of the loads and slope (shoulder -125, +0 N)" in notes[0]
     assert not any("trunk at its" in n for n in partial_limits(problem, 0.5, x0))
     assert partial_limits(problem, 0.0, x0) == []
+
+
+def _fake_solver(limit: float, tried: list):
+    """A stand-in for ``pipeline.solve.solve`` that converges (in 10 iterations) exactly when the problem's push
+    is at most ``limit`` of push-250's, and records the fraction of the load of every solve asked for."""
+    from pipeline.solve import SolveResult, Status
+
+    def fake(problem, x, **kw):
+        factor = problem.scenario.loads[0].force[0] / -250.0
+        tried.append(round(factor, 6))
+        status = Status.CONVERGED if factor <= limit + 1e-12 else Status.INFEASIBLE
+        return SolveResult(np.asarray(x, float), status, 1.0, {}, 10, 10, 0.0)
+    return fake
+
+
+#: Solver limit (fraction of push-250's load it converges up to) -> the factors the continuation tries after the
+#: unloaded solve, and the largest it solves.
+CONTINUATION_PATHS = {
+    1.0: ([0.5, 1.0], 1.0),
+    0.95: ([0.5, 1.0, 0.75, 0.875, 1.0, 0.9375, 1.0], 0.9375),     # near the failed 1.0: retried from 0.875
+    0.8: ([0.5, 1.0, 0.75, 0.875, 0.8125], 0.75),                   # halfway to 1.0 from 0.75, not 1.0 again
+    0.3: ([0.5, 0.25, 0.375, 0.3125], 0.25),
+    -1.0: ([], 0.0),                                                  # not even the unloaded problem
+}
+
+
+@pytest.mark.parametrize("limit", sorted(CONTINUATION_PATHS))
+def test_the_load_continuation_bisects_towards_a_factor_that_failed(monkeypatch, limit):
+    """The continuation's step rule on a solver that converges up to ``limit`` of the load: after the unloaded
+    problem it steps 0.5 then 1.0; after a failure it halves the step, after a success it grows it by half,
+    and a step that would reach a factor that failed goes halfway to it while that is more than two smallest
+    steps away; it stops below the smallest step and reports the largest factor solved, with its motion."""
+    import pipeline.predict as predict_module
+    from pipeline.predict import _continuation, build_problem
+
+    tried: list = []
+    monkeypatch.setattr(predict_module, "solve", _fake_solver(limit, tried))
+    scenario = load_scenario("push-250")
+    problem, _, _ = build_problem(scenario)
+    _, _, solved, x = _continuation(scenario, problem, "ipopt", 500, 1e-6, None, 0)
+    path, expected = CONTINUATION_PATHS[limit]
+    assert tried[:1] == [0.0] and tried[2:] == path, tried
+    assert solved == expected and (x is not None) == (expected > 0)
