@@ -35,6 +35,9 @@ A load gives either ``force`` (and ``moment``), constant, at one ``point``, or
 equally between them), whose weight and inertial force follow the holding
 points' motion (``pipeline.zmp``).  ``name`` (an object's, default
 ``object<i>``, ``i`` the load's index) names its bodies in the MJCF.
+``clear_of_trunk`` (an object's, m, default 0: anywhere) holds each of its
+points at least that far in front of the hip-shoulder line
+(``pipeline.formulation.carry``).
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS"}
 #: validate/compare.py); a scenario's ``validation`` section overrides them.
 VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
 MAX_SLOPE_RAD = 1.2
+#: Largest ``clear_of_trunk`` of a carried object [m] (about an arm's length).
+MAX_CLEAR_OF_TRUNK_M = 0.6
 #: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
 
@@ -250,12 +255,12 @@ def _parse_formulation(r: Reader, doc: object) -> dict:
 def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoad, ...]:
     """A force load (one AppliedLoad) or a carried object (one share per holding point)."""
     f = f"loads[{i}]"
-    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name"})
+    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name", "clear_of_trunk"})
     if ("point" in d) == ("points" in d):
         raise r.fail(f, "expected point (one named point) or points (an object held by several), not "
                      + ("both" if "point" in d else "neither"))
     if "mass" not in d:
-        for key in ("points", "name"):
+        for key in ("points", "name", "clear_of_trunk"):
             if key in d:
                 raise r.fail(f"{f}.{key}", "only a carried object (a load with a mass) takes it; "
                              "a force acts at one point")
@@ -277,8 +282,9 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
     else:
         points = (r.string(d["point"], f"{f}.point", list(body.point_names)),)
     name = check_name(r, d["name"], f"{f}.name", "the object's bodies in the MJCF") if "name" in d else f"object{i}"
-    return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name)
-                 for p in points)
+    clear = r.number(d.get("clear_of_trunk", 0.0), f"{f}.clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M)
+    return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name,
+                             clear_of_trunk=clear) for p in points)
 
 
 def _parse_stepping(r: Reader, doc: object):
@@ -344,7 +350,9 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
     # mass, object: result files written before issue 15 had forces only
     loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"],
                               mass=r.number(ld.get("mass", 0.0), f"scenario.loads[{i}].mass", 0.0, MASS_RANGE_KG[1]),
-                              object=ld.get("object", ""))
+                              object=ld.get("object", ""),
+                              clear_of_trunk=r.number(ld.get("clear_of_trunk", 0.0),
+                                                      f"scenario.loads[{i}].clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M))
                   for i, ld in enumerate(r.sequence(doc["loads"], "scenario.loads")))
     boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
     return Scenario(name=doc["name"], source=source, body_model=doc["body_model"], mass=float(doc["mass"]),

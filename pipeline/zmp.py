@@ -52,11 +52,14 @@ class AppliedLoad:
     moment: float = 0.0
     mass: float = 0.0
     object: str = ""
+    #: a carried object's share: how far in front of the trunk's line its point is held [m] (0: anywhere;
+    #: ``pipeline.formulation.carry``)
+    clear_of_trunk: float = 0.0
 
     def scaled(self, factor: float) -> AppliedLoad:
-        """The same load with its force, moment and mass multiplied by ``factor``."""
+        """The same load with its force, moment and mass multiplied by ``factor`` (its geometry unchanged)."""
         return AppliedLoad(self.point, (factor * self.force[0], factor * self.force[1]), factor * self.moment,
-                           factor * self.mass, self.object)
+                           factor * self.mass, self.object, self.clear_of_trunk)
 
 
 @dataclass(frozen=True)

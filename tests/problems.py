@@ -22,7 +22,7 @@ def small_problem(form: str = "per-sample"):
 
     doc = {"name": "small", "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
-                     {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0}],
+                     {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2}],
            "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"], "total_time": 2.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],

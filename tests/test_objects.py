@@ -191,6 +191,9 @@ def test_a_scenario_object_is_shared_between_its_points():
     ({"point": "r_hand", "mass": 5.0, "name": "../x"}, "loads[0].name", "name"),
     ({"points": ["r_hand"], "force": [0.0, -50.0]}, "loads[0].points", "mass"),
     ({"point": "r_hand", "force": [0.0, -50.0], "name": "box"}, "loads[0].name", "mass"),
+    ({"point": "r_hand", "force": [0.0, -50.0], "clear_of_trunk": 0.2}, "loads[0].clear_of_trunk", "mass"),
+    ({"point": "r_hand", "mass": 5.0, "clear_of_trunk": -0.1}, "loads[0].clear_of_trunk", "-0.1"),
+    ({"point": "r_hand", "mass": 5.0, "clear_of_trunk": 2.0}, "loads[0].clear_of_trunk", "0.6"),
 ])
 def test_a_bad_object_is_one_line_naming_the_field(load, field, words):
     with pytest.raises(InputError) as err:
@@ -218,3 +221,34 @@ def test_each_object_s_zmp_shift_is_its_own(body):
     assert bag["name"] == "bag" and bag["zmp_shift_peak_m"] > 1e-3 and bag["inertial_force_peak_N"] > 1.0
     assert pack["inertial_force_peak_N"] == pytest.approx(0.0, abs=1e-9)
     assert pack["zmp_shift_peak_m"] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.slow
+def test_a_box_held_clear_of_the_trunk_stays_in_front_of_it():
+    """pickup-250 asks for its box 0.25 m in front of the hip-shoulder line: the optimized hands are that far
+    at every instant of a dense grid (recomputed from the kinematics, not from the term), the term's rows are
+    active somewhere (it binds), and the scenario without it lets the box hang behind that line (the control)."""
+    from dataclasses import replace
+
+    from pipeline.motion import Motion
+    from pipeline.predict import predict
+    from tests.optimized import optimized
+
+    def clearance(pred):
+        pr = pred.problem
+        motion = Motion.of_solution(pr, pred.result.x)
+        q, _, _ = motion.state(np.linspace(0.0, motion.total_time, 521))
+        kin = pr.kin
+        pos = kin.evaluate(q, points=np.array([kin.index[n] for n in ("hip", "shoulder", "r_hand", "l_hand")])).pos
+        u = pos[:, 1] - pos[:, 0]
+        d = [(u[:, 1] * (pos[:, k] - pos[:, 0])[:, 0] - u[:, 0] * (pos[:, k] - pos[:, 0])[:, 1])
+             / np.linalg.norm(u, axis=1) for k in (2, 3)]
+        return np.minimum(*d)
+
+    held = optimized("pickup-250")
+    assert held.result.converged and all(ld.clear_of_trunk == 0.25 for ld in held.scenario.loads)
+    assert clearance(held).min() >= 0.25 - 2e-3
+    assert any(t.name == "trunk_clearance" for t in held.problem.constraints)
+    free = predict(replace(held.scenario, loads=tuple(replace(ld, clear_of_trunk=0.0) for ld in held.scenario.loads)))
+    assert free.result.converged and not any(t.name == "trunk_clearance" for t in free.problem.constraints)
+    assert clearance(free).min() < 0.1

@@ -1,12 +1,14 @@
 # Picking up a 25.5 kg box (250 N) from a table and delivering it 2 m further
 # on, a little higher: held in both hands (12.75 kg each), its weight and its
 # inertia follow the hands; the hands are at the pick-up point at the start
-# and at the delivery point at the end.
+# and at the delivery point at the end, and in front of the body all along
+# (clear_of_trunk: half a 30 cm deep box plus half a 20 cm deep chest; without
+# it the box hung from straight arms where the thighs are).
 name: pickup-250
 body: {model: human13, mass: 80.0, height: 1.75}
 ground: {slope: 0.0, friction: 1.0}
 loads:
-  - {name: box, points: [r_hand, l_hand], mass: 25.5}
+  - {name: box, points: [r_hand, l_hand], mass: 25.5, clear_of_trunk: 0.25}   # kg, m
 stepping:
   pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
   duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9]}

@@ -10,6 +10,7 @@ Modules, one concept each:
 - ``effort``: joint torques over strength, as a cost and an optional limit;
 - ``support``: ZMP in the base of support (Eq. 18), normal force, friction;
 - ``contact``: stance height (Eq. 20), no slip (Eq. 19), clearance;
+- ``carry``: a carried object held clear of the trunk (optional);
 - ``boundary``: start/end positions (Eq. 21), total time, stage durations, end states;
 - ``integral``: the paper's aggregated form of a constraint (Eq. 10);
 - ``problem``: the NLP of one scenario, built from the registry.
@@ -20,6 +21,7 @@ constants live in the bounds.
 """
 
 from pipeline.formulation.boundary import Boundary, StageDurations, TotalTime
+from pipeline.formulation.carry import TrunkClearance
 from pipeline.formulation.contact import Clearance, NoSlip, StanceHeight
 from pipeline.formulation.costs import ComAccelerationCost, PostureCost, SmoothnessCost, StabilityCost
 from pipeline.formulation.effort import EffortCost, StrengthLimit
@@ -35,5 +37,5 @@ __all__ = ["BOUNDS_TOLERANCE", "Boundary", "CONSTRAINT_FORMS", "Clearance", "Com
            "DegenerateStages", "EffortCost", "Evaluation", "Friction", "Integral", "Layout", "MARGIN_RAMP",
            "NoSlip", "NonFiniteError", "NormalForce", "Options", "PostureCost", "Problem", "REGISTRY", "Samples",
            "SmoothnessCost", "StabilityCost", "StageDurations", "StanceHeight", "StrengthLimit", "Term",
-           "TermValue", "TotalTime", "ZMPSupport", "formulation_keys", "options_from", "register",
+           "TermValue", "TotalTime", "TrunkClearance", "ZMPSupport", "formulation_keys", "options_from", "register",
            "samples_per_stage", "terms", "time_integral"]

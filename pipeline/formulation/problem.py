@@ -9,6 +9,7 @@ import numpy as np
 from scipy import sparse
 
 import pipeline.formulation.boundary  # noqa: F401  (importing the term modules registers their terms)
+import pipeline.formulation.carry  # noqa: F401
 import pipeline.formulation.contact  # noqa: F401
 import pipeline.formulation.costs  # noqa: F401
 import pipeline.formulation.effort  # noqa: F401
@@ -17,7 +18,7 @@ from pipeline.formulation.evaluation import Evaluation
 from pipeline.formulation.integral import Integral
 from pipeline.formulation.layout import Layout, Samples, samples_per_stage
 from pipeline.formulation.options import CONSTRAINT_FORMS, Options
-from pipeline.formulation.term import NonFiniteError, Term, TermValue, stack_rows, terms
+from pipeline.formulation.term import REGISTRY, NonFiniteError, Term, TermValue, stack_rows, terms
 from pipeline.kinematics import Kinematics
 from pipeline.stepping import stages
 from pipeline.zmp import ZMPModel
@@ -49,7 +50,8 @@ class Problem:
         #: body weight [N]
         self.weight = self.body.weight
         self.zmp_model = ZMPModel.on_slope(self.kin, scenario.slope, scenario.loads)
-        names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary})
+        names = sorted(set(self.body.foot_points.values()) | {bc.point for bc in scenario.boundary}
+                       | {p for cls in REGISTRY.values() for p in cls.named_points(scenario)})
         self.point_slot = {name: i for i, name in enumerate(names)}
         self.point_rows = np.array([self.kin.index[name] for name in names], int)
         #: the points an evaluation computes (``Evaluation.kinematics``): the ZMP's masses and loads, and the

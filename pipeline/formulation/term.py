@@ -88,6 +88,11 @@ class Term:
         """Whether the problem has this term at all (e.g. a fixed total time only when the scenario fixes it)."""
         return True
 
+    @classmethod
+    def named_points(cls, scenario) -> set[str]:
+        """Named points the term reads with ``Evaluation.point`` besides the feet and the boundary points."""
+        return set()
+
     def rows(self) -> np.ndarray:
         """The sample of each row (constraints)."""
         return np.zeros(0, int)

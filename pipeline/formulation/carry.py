@@ -1,0 +1,84 @@
+"""A carried object held in front of the body: its holding points clear of the trunk's line.
+
+The paper's carried load is a point mass at the hands (``pipeline.zmp``), so
+nothing keeps a box from hanging where the thighs are: the cheapest way to
+hold 25 kg is arms straight down, the box "inside" the legs.  A carried
+object with ``clear_of_trunk: d`` [m] (scenario ``loads[i]``) keeps each of
+its holding points at least ``d`` in front of the line from the hip to the
+shoulder, at every sample: ``d`` is about half the object's depth plus half
+the trunk's (a 30 cm deep box against a 20 cm deep chest: 0.25 m).  An object
+without it (or with 0) is the paper's point mass, unconstrained.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.formulation.term import Term, TermValue, register
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+    from pipeline.scenario import Scenario
+
+#: The trunk line's ends (named points of every body model).
+TRUNK_LINE = ("hip", "shoulder")
+
+
+def held_clear(scenario: Scenario) -> list[tuple[str, float]]:
+    """``(point, clearance [m])`` of every holding point of an object that asks to be held clear of the trunk."""
+    return [(ld.point, ld.clear_of_trunk) for ld in scenario.loads if ld.mass and ld.clear_of_trunk > 0.0]
+
+
+@register
+class TrunkClearance(Term):
+    """A carried object's holding points in front of the trunk line:
+    ``((s - h) x (p - h)) / |s - h| >= clear_of_trunk`` [m] at every sample, ``h`` the hip, ``s`` the shoulder,
+    ``p`` the holding point (planar cross product ``u_y v_x - u_x v_y``: the distance ahead of the line, along
+    its forward normal; the trunk is rigid, so ``|s - h|`` is the body's trunk length)."""
+
+    name, unit, order, scale, tolerance, sampled = "trunk_clearance", "m", 85, 1e-2, 1e-4, True
+
+    @classmethod
+    def applies(cls, problem) -> bool:
+        return bool(held_clear(problem.scenario))
+
+    @classmethod
+    def named_points(cls, scenario: Scenario) -> set[str]:
+        held = held_clear(scenario)
+        return {p for p, _ in held} | set(TRUNK_LINE) if held else set()
+
+    @cached_property
+    def _layout(self) -> tuple[np.ndarray, list[str], np.ndarray]:
+        """Rows: every sample for each held point, in that order (samples, points, clearances)."""
+        n = len(self.problem.samples)
+        held = held_clear(self.problem.scenario)
+        rows = np.tile(np.arange(n), len(held))
+        return rows, [p for p, _ in held], np.repeat([c for _, c in held], n)
+
+    def rows(self) -> np.ndarray:
+        return self._layout[0]
+
+    def bounds(self):
+        _, _, clear = self._layout
+        return clear.copy(), np.full(len(clear), np.inf)
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        rows, points, _ = self._layout
+        n = len(self.problem.samples)
+        hip, _, j_hip, _ = ev.point(TRUNK_LINE[0])
+        top, _, j_top, _ = ev.point(TRUNK_LINE[1])
+        length = float(np.linalg.norm(self.problem.body.local_point(TRUNK_LINE[1])))   # from the hip
+        u, ju = top - hip, j_top - j_hip                              # (n, 2), (n, 2, 13)
+        values, grads = [], []
+        for point in points:
+            p, _, j_p, _ = ev.point(point)
+            v, jv = p - hip, j_p - j_hip
+            values.append((u[:, 1] * v[:, 0] - u[:, 0] * v[:, 1]) / length)
+            grads.append((ju[:, 1] * v[:, 0, None] + u[:, 1, None] * jv[:, 0]
+                          - ju[:, 0] * v[:, 1, None] - u[:, 0, None] * jv[:, 1]) / length)
+        gq = np.concatenate(grads) if grads else np.zeros((0, ev.q.shape[1]))
+        assert len(gq) == len(rows) == n * len(points)
+        return TermValue(np.concatenate(values), ev.chain(rows, gq), rows)
