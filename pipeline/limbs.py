@@ -14,6 +14,7 @@ from pipeline.body import Body
 
 
 def rot(phi: float) -> np.ndarray:
+    """The 2-D rotation matrix of ``phi`` [rad], CCW."""
     c, s = np.cos(phi), np.sin(phi)
     return np.array([[c, -s], [s, c]])
 
@@ -25,14 +26,14 @@ def smoothsteps(u: np.ndarray) -> np.ndarray:
 
 
 def rotated(phi: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``rot(phi_i) @ v`` for each angle (n,) -> (n, 2)."""
+    """``rot(phi_i) @ v`` for each angle ``phi`` (n,) [rad] and one vector ``v`` (2,): (n, 2), in ``v``'s unit."""
     c, s = np.cos(phi), np.sin(phi)
     return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=1)
 
 
 def two_links(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: float) -> tuple[np.ndarray, np.ndarray]:
-    """Absolute angles (n,), (n,) (from the downward vertical, CCW) of two-link chains from each row of
-    ``base`` reaching the same row of ``target`` (n, 2).
+    """Absolute angles (n,), (n,) [rad] (from the downward vertical, CCW) of two-link chains of lengths
+    ``l1``, ``l2`` [m] from each row of ``base`` reaching the same row of ``target`` (n, 2) [m].
 
     ``bend = +1`` puts the middle joint ahead of the base-target line (a knee),
     ``-1`` behind it (an elbow).  Out of reach, the chain points at the target.

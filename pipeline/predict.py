@@ -169,11 +169,12 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     offset += result.iterations
     last = result
     budget = CONTINUATION_MAX_ITERATIONS
-    ceiling = None                                  # the smallest factor that failed (none yet)
+    failed: set[float] = set()                      # the factors that failed
     for _ in range(CONTINUATION_MAX_STEPS):
         if budget <= 0:
             break
         factor = solved + min(step, 1.0 - solved)
+        ceiling = min((f for f in failed if f > solved), default=None)   # the nearest failure ahead
         if ceiling is not None and factor >= ceiling and ceiling - solved > 2.0 * CONTINUATION_MIN_STEP:
             factor = 0.5 * (solved + ceiling)       # towards a factor that failed, not at it again from afar
         step = factor - solved
@@ -190,11 +191,10 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
             solved, x, last = factor, res.x, res
             if solved == 1.0:
                 break
-            ceiling = None if ceiling is not None and solved >= ceiling else ceiling
             step *= 1.5
         else:
             last = res if factor == 1.0 else last
-            ceiling = factor if ceiling is None else min(ceiling, factor)
+            failed.add(factor)
             step *= 0.5
             if step < CONTINUATION_MIN_STEP:
                 break

@@ -138,6 +138,7 @@ def partial_limits(problem, factor: float, x: np.ndarray) -> list[str]:
     from pipeline.motion import Motion
     from pipeline.predict import scaled_scenario
     from pipeline.realism import GRID_HZ
+    from pipeline.scenario import describe_loads
 
     if factor <= 0.0:
         return []
@@ -155,11 +156,9 @@ def partial_limits(problem, factor: float, x: np.ndarray) -> list[str]:
                 if share >= AT_LIMIT_SHARE:
                     value = f"{bound:g} m" if name.startswith("pelvis") else f"{np.degrees(bound):.0f} deg"
                     held.append((share, f"{name} at its {side} limit ({value}) {100 * share:.0f} %"))
-    parts = [f"{ld.point} {factor * ld.force[0]:+.0f}, {factor * ld.force[1]:+.0f} N" for ld in
-             problem.scenario.loads if any(ld.force)]
-    parts += [f"{factor * ld.mass:.3g} kg at {ld.point}" for ld in problem.scenario.loads if ld.mass]
+    parts = [describe_loads(scaled.scenario.loads)] if scaled.scenario.loads else []
     if problem.scenario.slope:
-        parts.append(f"slope {factor * problem.scenario.slope:+.3g} rad")
+        parts.append(f"slope {scaled.scenario.slope:+.3g} rad")
     loads = "; ".join(parts)
     what = f"{factor:.3g} of the loads and slope" + (f" ({loads})" if loads else "")
     out = []

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
+from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, ROOT_POINT, Body, load_body, model_path
 from pipeline.errors import InputError
 from pipeline.schema import Reader, describe, printable, read_yaml
 from pipeline.zmp import AppliedLoad, carried_objects
@@ -283,6 +283,11 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
         points = (r.string(d["point"], f"{f}.point", list(body.point_names)),)
     name = check_name(r, d["name"], f"{f}.name", "the object's bodies in the MJCF") if "name" in d else f"object{i}"
     clear = r.number(d.get("clear_of_trunk", 0.0), f"{f}.clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M)
+    root = next(seg.name for seg in body.segments if seg.parent is None)
+    on_trunk = [p for p in points if p == ROOT_POINT or body.point_owner.get(p) == root]
+    if clear > 0.0 and on_trunk:
+        raise r.fail(f"{f}.clear_of_trunk", f"an object held at {on_trunk[0]} moves with the trunk and cannot be "
+                     "held in front of it; expected holding points on the arms or legs")
     return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name,
                              clear_of_trunk=clear) for p in points)
 

@@ -18,7 +18,8 @@ SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class DuplicateKey(yaml.YAMLError):
-    """A mapping that names one key twice (YAML would silently keep the last value)."""
+    """A mapping that names one key twice (YAML would silently keep the last value); ``first`` and ``second``
+    are the lines (from 1) of the two."""
 
     def __init__(self, key: Any, first: int, second: int) -> None:
         super().__init__(f"duplicate key {key!r}")

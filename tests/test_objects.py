@@ -194,6 +194,8 @@ def test_a_scenario_object_is_shared_between_its_points():
     ({"point": "r_hand", "force": [0.0, -50.0], "clear_of_trunk": 0.2}, "loads[0].clear_of_trunk", "mass"),
     ({"point": "r_hand", "mass": 5.0, "clear_of_trunk": -0.1}, "loads[0].clear_of_trunk", "-0.1"),
     ({"point": "r_hand", "mass": 5.0, "clear_of_trunk": 2.0}, "loads[0].clear_of_trunk", "0.6"),
+    ({"point": "shoulder", "mass": 5.0, "clear_of_trunk": 0.2}, "loads[0].clear_of_trunk", "moves with the trunk"),
+    ({"points": ["r_hand", "hip"], "mass": 5.0, "clear_of_trunk": 0.2}, "loads[0].clear_of_trunk", "hip"),
 ])
 def test_a_bad_object_is_one_line_naming_the_field(load, field, words):
     with pytest.raises(InputError) as err:
@@ -248,7 +250,9 @@ def test_a_box_held_clear_of_the_trunk_stays_in_front_of_it():
     held = optimized("pickup-250")
     assert held.result.converged and all(ld.clear_of_trunk == 0.25 for ld in held.scenario.loads)
     assert clearance(held).min() >= 0.25 - 2e-3
-    assert any(t.name == "trunk_clearance" for t in held.problem.constraints)
+    term = next(t for t in held.problem.constraints if t.name == "trunk_clearance")
+    assert not held.problem.samples.repeat[term.rows()].any()        # one row per instant and point
+    assert len(term.rows()) == 2 * int((~held.problem.samples.repeat).sum())
     free = predict(replace(held.scenario, loads=tuple(replace(ld, clear_of_trunk=0.0) for ld in held.scenario.loads)))
     assert free.result.converged and not any(t.name == "trunk_clearance" for t in free.problem.constraints)
     assert clearance(free).min() < 0.1

@@ -66,13 +66,16 @@ def test_figures_of_a_constructed_motion():
 def test_leans_on_a_slope_are_from_gravity_vertical(lean):
     """On climb-0.5's slope a body whose straight legs and trunk lean ``lean`` forward of the plumb line
     (trunk = -(slope + lean) in the ground frame, hip and knee 0) has trunk lean, legs incline and whole-body
-    incline ``lean`` and no jackknife.  Control: the legs' incline is not the one from the ground normal."""
+    incline ``lean`` and no jackknife; with the legs plumb instead (hip = ``lean``), legs incline 0 and the
+    jackknife is the trunk's lean, as on level ground."""
     slope = load_scenario("climb-0.5").slope
     _, r, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=0.0, trunk=-(slope + lean), scenario="climb-0.5")
     assert r["trunk_lean_mean"]["value"] == pytest.approx(np.degrees(lean), abs=1e-6)
     assert r["legs_incline_mean"]["value"] == pytest.approx(np.degrees(lean), abs=1e-6)
     assert r["jackknife_max"]["value"] == pytest.approx(0.0, abs=1e-6)
-    assert abs(r["legs_incline_mean"]["value"] - np.degrees(slope + lean)) > 20.0
+    _, bent, _ = _motion(lambda t: 1.3 * t, knee=0.0, hip=lean, trunk=-(slope + lean), scenario="climb-0.5")
+    assert bent["legs_incline_mean"]["value"] == pytest.approx(0.0, abs=1e-6)
+    assert bent["jackknife_max"]["value"] == pytest.approx(np.degrees(lean), abs=1e-6)
 
 
 def test_torques_per_kg_are_the_inverse_dynamics_peaks_over_the_mass():

@@ -160,7 +160,7 @@ def test_the_partial_diagnosis_names_the_joints_held_at_a_limit():
     pinned[:, body.coordinate_index("trunk")] = body.lower[body.coordinate_index("trunk")]
     notes = partial_limits(problem, 0.5, lay.join(pinned, durations))
     assert "trunk at its lower limit (-90 deg) 100 %" in notes[0], notes
-    assert "0.5 of the loads and slope (shoulder -125, +0 N)" in notes[0]
+    assert "0.5 of the loads and slope (shoulder -125,+0 N)" in notes[0]
     assert not any("trunk at its" in n for n in partial_limits(problem, 0.5, x0))
     assert partial_limits(problem, 0.0, x0) == []
 
@@ -176,6 +176,30 @@ def _fake_solver(limit: float, tried: list):
         status = Status.CONVERGED if factor <= limit + 1e-12 else Status.INFEASIBLE
         return SolveResult(np.asarray(x, float), status, 1.0, {}, 10, 10, 0.0)
     return fake
+
+
+def test_the_load_continuation_remembers_every_factor_that_failed(monkeypatch):
+    """A path-dependent solver: 0.75 fails, everything else up to 0.9 converges.  After 0.625 and 0.8125
+    succeed the whole load, which failed from 0.5, is not tried again from 0.19 away but halfway to it."""
+    import pipeline.predict as predict_module
+    from pipeline.predict import _continuation, build_problem
+    from pipeline.solve import SolveResult, Status
+
+    tried: list = []
+
+    def fake(problem, x, **kw):
+        factor = round(problem.scenario.loads[0].force[0] / -250.0, 6)
+        tried.append(factor)
+        ok = factor <= 0.9 and factor != 0.75
+        return SolveResult(np.asarray(x, float), Status.CONVERGED if ok else Status.INFEASIBLE, 1.0, {}, 10, 10, 0.0)
+
+    monkeypatch.setattr(predict_module, "solve", fake)
+    scenario = load_scenario("push-250")
+    problem, _, _ = build_problem(scenario)
+    _continuation(scenario, problem, "ipopt", 500, 1e-6, None, 0)
+    assert tried[2:6] == [0.5, 1.0, 0.75, 0.625], tried
+    after = tried[tried.index(0.8125) + 1] if 0.8125 in tried else None
+    assert after is not None and after < 1.0, tried
 
 
 #: Solver limit (fraction of push-250's load it converges up to) -> the factors the continuation tries after the
@@ -204,5 +228,6 @@ def test_the_load_continuation_bisects_towards_a_factor_that_failed(monkeypatch,
     problem, _, _ = build_problem(scenario)
     _, _, solved, x = _continuation(scenario, problem, "ipopt", 500, 1e-6, None, 0)
     path, expected = CONTINUATION_PATHS[limit]
-    assert tried[:1] == [0.0] and tried[2:] == path, tried
+    unloaded = [0.0] if limit < 0 else [0.0, 0.0]   # the kinematic phase, then (if it converged) the full one
+    assert tried == unloaded + path, tried
     assert solved == expected and (x is not None) == (expected > 0)

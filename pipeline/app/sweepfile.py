@@ -223,13 +223,19 @@ def _point(r: Reader, index: int, values: dict, position: tuple, base_doc: Any, 
                  directory=f"{index:03d}-{label(values)}")
 
 
+#: Bumped whenever a change alters the result of an unchanged point, so that a resumed sweep does not mix
+#: rows of the old code with the new (2: the replay's elliptic friction cone, the continuation's halfway steps).
+POINT_KEY_VERSION = 2
+
+
 def point_key(scenario: Scenario, options: dict) -> str:
     """The hash that recognises a finished point: its full resolved scenario and the options that change it.
 
     The name and the source (which hold the point's index and the sweep
     file's path) are left out: moving the sweep file or renumbering does not
-    make a point new.
+    make a point new; ``POINT_KEY_VERSION`` is in.
     """
     doc = {k: v for k, v in scenario_dict(scenario).items() if k not in ("name", "source")}
-    text = json.dumps({"scenario": doc, "options": options}, sort_keys=True, separators=(",", ":"))
+    text = json.dumps({"scenario": doc, "options": options, "version": POINT_KEY_VERSION}, sort_keys=True,
+                      separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()

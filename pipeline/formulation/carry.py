@@ -28,8 +28,9 @@ TRUNK_LINE = ("hip", "shoulder")
 
 
 def held_clear(scenario: Scenario) -> list[tuple[str, float]]:
-    """``(point, clearance [m])`` of every holding point of an object that asks to be held clear of the trunk."""
-    return [(ld.point, ld.clear_of_trunk) for ld in scenario.loads if ld.mass and ld.clear_of_trunk > 0.0]
+    """``(point, clearance [m])`` of every holding point of an object that asks to be held clear of the trunk
+    (whatever its mass: the load continuation's unloaded step keeps the hands in front too)."""
+    return [(ld.point, ld.clear_of_trunk) for ld in scenario.loads if ld.object and ld.clear_of_trunk > 0.0]
 
 
 @register
@@ -52,11 +53,13 @@ class TrunkClearance(Term):
 
     @cached_property
     def _layout(self) -> tuple[np.ndarray, list[str], np.ndarray]:
-        """Rows: every sample for each held point, in that order (samples, points, clearances)."""
-        n = len(self.problem.samples)
+        """Rows: every instant for each held point, in that order (samples, points, clearances).  A stage
+        change's second sample is the first one's instant: its row would be a copy (a rank-deficient
+        Jacobian), so it has none (``Samples.repeat``)."""
+        instants = np.flatnonzero(~self.problem.samples.repeat)
         held = held_clear(self.problem.scenario)
-        rows = np.tile(np.arange(n), len(held))
-        return rows, [p for p, _ in held], np.repeat([c for _, c in held], n)
+        rows = np.tile(instants, len(held))
+        return rows, [p for p, _ in held], np.repeat([c for _, c in held], len(instants))
 
     def rows(self) -> np.ndarray:
         return self._layout[0]
@@ -67,18 +70,17 @@ class TrunkClearance(Term):
 
     def evaluate(self, ev: Evaluation) -> TermValue:
         rows, points, _ = self._layout
-        n = len(self.problem.samples)
+        instants = rows[:len(rows) // max(len(points), 1)]
         hip, _, j_hip, _ = ev.point(TRUNK_LINE[0])
         top, _, j_top, _ = ev.point(TRUNK_LINE[1])
         length = float(np.linalg.norm(self.problem.body.local_point(TRUNK_LINE[1])))   # from the hip
-        u, ju = top - hip, j_top - j_hip                              # (n, 2), (n, 2, 13)
+        u, ju = (top - hip)[instants], (j_top - j_hip)[instants]     # (m, 2), (m, 2, 13)
         values, grads = [], []
         for point in points:
             p, _, j_p, _ = ev.point(point)
-            v, jv = p - hip, j_p - j_hip
+            v, jv = (p - hip)[instants], (j_p - j_hip)[instants]
             values.append((u[:, 1] * v[:, 0] - u[:, 0] * v[:, 1]) / length)
             grads.append((ju[:, 1] * v[:, 0, None] + u[:, 1, None] * jv[:, 0]
                           - ju[:, 0] * v[:, 1, None] - u[:, 0, None] * jv[:, 1]) / length)
-        gq = np.concatenate(grads) if grads else np.zeros((0, ev.q.shape[1]))
-        assert len(gq) == len(rows) == n * len(points)
+        gq = np.concatenate(grads)
         return TermValue(np.concatenate(values), ev.chain(rows, gq), rows)
