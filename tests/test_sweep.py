@@ -116,6 +116,17 @@ def test_the_point_key_changes_with_the_scenario_and_the_result_options_only(tmp
     assert point_key(moved.points[0].scenario, opts) == point_key(a, opts)     # name and source left out
 
 
+def test_the_point_key_changes_with_the_results_version(tmp_path, monkeypatch):
+    """A change that alters results bumps ``POINT_KEY_VERSION``: a resumed sweep then reruns its points."""
+    import pipeline.app.sweepfile as sweepfile
+
+    (point,) = load_sweep(sweep_file(tmp_path, {"axes": {"body.mass": [60]}})).points
+    opts = SweepOptions().result_options()
+    before = point_key(point.scenario, opts)
+    monkeypatch.setattr(sweepfile, "POINT_KEY_VERSION", sweepfile.POINT_KEY_VERSION + 1)
+    assert point_key(point.scenario, opts) != before
+
+
 def test_warm_start_order_walks_from_the_solved_points_and_spreads_the_first_ones(tmp_path):
     sweep = load_sweep(sweep_file(tmp_path, {"axes": {"body.mass": [60, 62, 64, 66, 68]}}))
     pts = list(sweep.points)
