@@ -203,9 +203,10 @@ def binding_limits(problem, x: np.ndarray) -> list[str]:
     """The scenario's limits a (non-converged) motion presses against, one sentence each.
 
     Stage durations at their bounds, and the share of the instants at which
-    the friction (``friction_use``), the normal force (``min_normal_force``)
-    or the ZMP margin (``zmp_margin``) is used to within 1 %: what a user may
-    relax when the statics allow the loads but no motion was found.
+    the friction (``friction_use``), the normal force (``min_normal_force``),
+    the ZMP margin (``zmp_margin``) or, when it is on, the strength limit
+    (``strength_limit``, naming the joints) is used to within 1 %: what a user
+    may relax when the statics allow the loads but no motion was found.
     """
     out = []
     _, durations = problem.layout.split(x)
@@ -231,6 +232,15 @@ def binding_limits(problem, x: np.ndarray) -> list[str]:
     margin = problem.options.zmp_margin
     shares[f"ZMP within 1 mm of its margin or beyond ({100 * margin:g} cm inside the support)"] = \
         np.minimum(z.x - lo_x, hi_x - z.x) <= margin + 1e-3
+    limit = problem.options.strength_limit
+    if limit > 0.0:
+        from pipeline.formulation.effort import normalized_torques
+
+        r, _ = normalized_torques(ev)
+        used = np.abs(r) >= 0.99 * limit
+        names = [j for j, hit in zip(problem.body.actuated, used[instants].any(axis=0), strict=True) if hit]
+        shares[f"a joint torque at or beyond the strength limit ({limit:g} of strength; {', '.join(names)})"] = \
+            used.any(axis=1)
     for label, mask in shares.items():
         share = float(np.mean(mask[instants]))
         if share > 0.0:

@@ -231,3 +231,20 @@ def test_the_load_continuation_bisects_towards_a_factor_that_failed(monkeypatch,
     unloaded = [0.0] if limit < 0 else [0.0, 0.0]   # the kinematic phase, then (if it converged) the full one
     assert tried == unloaded + path, tried
     assert solved == expected and (x is not None) == (expected > 0)
+
+
+def test_the_binding_limits_name_the_strength_limit_and_its_joints():
+    """pickup-250 (strength_limit 1.0) at its generic guess, whose torques exceed the strength at some
+    instants: ``binding_limits`` names the strength limit and the joints; control: the same scenario
+    without the limit says nothing of strength."""
+    from dataclasses import replace
+
+    from pipeline.predict import build_problem
+    from pipeline.results import binding_limits
+
+    scenario = load_scenario("pickup-250")
+    problem, x0, _ = build_problem(scenario)
+    notes = [n for n in binding_limits(problem, x0) if "strength limit" in n]
+    assert len(notes) == 1 and "(1 of strength;" in notes[0] and "ankle" in notes[0], notes
+    free, x1, _ = build_problem(replace(scenario, formulation={**scenario.formulation, "strength_limit": 0.0}))
+    assert not any("strength" in n for n in binding_limits(free, x1))
