@@ -201,6 +201,29 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     return last, phases, solved, x
 
 
+def _strength_continuation(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
+                           offset: int, deadline: float | None = None) -> tuple[SolveResult, list]:
+    """Solve without the strength limit (``_direct``), then with it from that motion.
+
+    A generic guess whose torques exceed the strength at many instants can
+    stall the direct solve of a problem whose unlimited optimum already
+    keeps within strength (a 1.95 m body standing at rest at pickup-250's
+    targets, its box left out, stopped infeasible; unlimited, it needed 2.4 N
+    m/kg of its 3.0 at the ankle).  The result's counts cover both solves.
+    """
+    relaxed = Problem(problem.scenario, problem.body, replace(problem.options, strength_limit=0.0),
+                      reference=problem.reference)
+    first, parts = _direct(relaxed, x0, backend, iterations, tolerance, log, offset, deadline)
+    phases = [dict(p, phase=f"strength limit off: {p['phase']}") for p in parts]
+    if not first.converged:
+        return first, phases
+    res = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
+                log=_shifted(log, offset + first.iterations), deadline=deadline)
+    phases.append(_phase("strength limit on", res))
+    return replace(res, iterations=first.iterations + res.iterations,
+                   evaluations=first.evaluations + res.evaluations), phases
+
+
 #: BLAS threads during a prediction.  Its products are small (a few thousand rows by 11-13 columns), where
 #: OpenBLAS's second thread gains nothing and spins: push-250 took 2.5 s either way on an idle 2-core machine, but
 #: 4.8 s of CPU with two threads against 2.6 s with one; with the other core busy, one evaluation of the walk's
@@ -232,7 +255,10 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
     the template into a kinematically feasible, smooth motion; phase 2
     (``full``) solves the whole problem from there.  (With the clearance in
     phase 1, push-250 took 327 phase-1 iterations instead of 32.)  When the
-    direct solve does not converge, the static balance of the scenario is
+    direct solve does not converge and the scenario limits the joint torques
+    (``strength_limit``), strategy ``strength-continuation`` solves it
+    without the limit, then with it from there (``_strength_continuation``).
+    When that does not converge either, the static balance of the scenario is
     checked (``pipeline.statics``): when no standing posture can carry the
     loads and slope, the solve ends there (status ``infeasible``, the
     reasons in ``statics``); otherwise, when the scenario has loads or a
@@ -295,6 +321,20 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
         result = replace(result, iterations=result.iterations + warm.iterations,
                          evaluations=result.evaluations + warm.evaluations)
     statics, partial = None, None
+    if (not result.converged and result.status.value not in (*STOPPED, "failed")
+            and problem.options.strength_limit > 0.0):
+        strong, steps = _strength_continuation(problem, x0, backend, iterations, tolerance, log,
+                                               result.iterations, deadline)
+        phases += steps
+        counts = {"iterations": result.iterations + strong.iterations,
+                  "evaluations": result.evaluations + strong.evaluations}
+        if strong.converged or strong.status.value in STOPPED:
+            result = replace(strong, **counts)
+            strategy = {"name": "strength-continuation", "load_factor_solved": 1.0 if strong.converged else None}
+        else:
+            result = replace(result, message=f"{result.message}; without the strength limit first: "
+                                             f"{strong.status.value}", **counts)
+            strategy = {"name": "direct, then strength-continuation", "load_factor_solved": None}
     if not result.converged and result.status.value not in (*STOPPED, "failed"):
         statics = static_check(scenario, problem)
         loaded = bool(scenario.loads) or scenario.slope != 0.0
@@ -311,7 +351,7 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                 reached = (f"the load continuation solved up to {solved:.3g} of the loads and slope" if solved > 0
                            else "the load continuation did not solve even the unloaded problem")
                 result = replace(result, message=f"{result.message}; {reached}")
-                strategy = {"name": "direct, then load-continuation", "load_factor_solved": solved}
+                strategy = {"name": f"{strategy['name']}, then load-continuation", "load_factor_solved": solved}
                 partial = (solved, solved_x) if solved > 0 else None
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
     return Prediction(scenario, problem, template, x0, result, initial_violations,

@@ -116,3 +116,22 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
     doc = write_run(pred, tmp_path / "run")
     first = doc["diagnosis"][0]
     assert first.startswith("the largest load the continuation solved") and "ankle at its upper limit" in first
+
+
+def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(tmp_path):
+    """pickup-250 with a 1.95 m, 80 kg body: the direct solve stalls (the generic guess exceeds the strength at
+    many instants and the limit is on), so does the load continuation's unloaded step; solved without the limit
+    first, then with it from there, it converges within strength and validates."""
+    from validate.compare import validate_plan
+    from validate.mjcf import write_run
+    from validate.plan import load_plan
+
+    scenario = replace(load_scenario("pickup-250"), name="pickup-250-tall", mass=80.0, height=1.95)
+    pred = predict(scenario)
+    assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
+    assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
+    assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: kinematic", "strength limit off: full",
+                                                     "strength limit on"]
+    write_run(pred, tmp_path / "run")
+    validation = validate_plan(load_plan(tmp_path / "run"))
+    assert validation.passed, validation.failed()
