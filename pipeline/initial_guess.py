@@ -100,6 +100,10 @@ class Template:
     def _stage(self, t: float) -> int:
         return min(max(bisect.bisect_right(self._time_list, t) - 1, 0), len(self.stages) - 1)
 
+    def _stages(self, t: np.ndarray) -> np.ndarray:
+        """``_stage`` of each of the times ``t``."""
+        return np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.stages) - 1)
+
     def _heel(self, order: int) -> float:
         return self.origin + self.step * order
 
@@ -114,7 +118,7 @@ class Template:
     def feet(self, side: str, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``foot`` at each of the times ``t`` (n,): ankle positions (n, 2) [m] and foot angles (n,) [rad]."""
         t = np.asarray(t, float)
-        j = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.stages) - 1)
+        j = self._stages(t)
         u = (t - self.times[j]) / self.durations[j]
         ankle, phi = np.empty((len(t), 2)), np.empty(len(t))
         for stage in np.unique(j):
@@ -138,7 +142,7 @@ class Template:
         return ankle, phi
 
     def _foot_plan(self, side: str, j: int) -> tuple:
-        """What foot ``side`` does in stage ``j``, with the constants of ``_foot``: ``("flat", ankle)``,
+        """What foot ``side`` does in stage ``j``, with the constants of ``feet``: ``("flat", ankle)``,
         ``("heel", heel point)``, ``("toe", toe point)`` (rolling about it) or ``("swing", lift ankle,
         land ankle, lift time, land time)`` (cached per stage and foot placement)."""
         key = (side, j, self.origin, self.step)
@@ -233,7 +237,7 @@ class Template:
     def _pelvis_heights(self, x_pelvis: np.ndarray, t: np.ndarray) -> np.ndarray:
         """As high as the stance legs reach at the times ``t`` (to LEG_REACH of their length), for the pelvis
         at ``x_pelvis`` (both (n,)) [m]."""
-        j = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.stages) - 1)
+        j = self._stages(t)
         reach = LEG_REACH * self.leg
         heights = np.full(len(t), np.inf)
         for side in ("l", "r"):

@@ -128,11 +128,18 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     if first.status.value in (*STOPPED, "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
         return first, phases
+    return _follow(problem, first, "full", phases, backend, iterations, tolerance, log, offset, deadline), phases
+
+
+def _follow(problem: Problem, first: SolveResult, name: str, phases: list, backend: str, iterations: int,
+            tolerance: float, log, offset: int, deadline: float | None) -> SolveResult:
+    """Solve ``problem`` from where ``first`` stopped (its log continued), record the phase as ``name`` in
+    ``phases``; the result's iteration and evaluation counts cover both solves."""
     result = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
                    log=_shifted(log, offset + first.iterations), deadline=deadline)
-    phases.append(_phase("full", result))
+    phases.append(_phase(name, result))
     return replace(result, iterations=first.iterations + result.iterations,
-                   evaluations=first.evaluations + result.evaluations), phases
+                   evaluations=first.evaluations + result.evaluations)
 
 
 def _shifted(log, offset: int):
@@ -217,11 +224,8 @@ def _strength_continuation(problem: Problem, x0: np.ndarray, backend: str, itera
     phases = [dict(p, phase=f"strength limit off: {p['phase']}") for p in parts]
     if not first.converged:
         return first, phases
-    res = solve(problem, first.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
-                log=_shifted(log, offset + first.iterations), deadline=deadline)
-    phases.append(_phase("strength limit on", res))
-    return replace(res, iterations=first.iterations + res.iterations,
-                   evaluations=first.evaluations + res.evaluations), phases
+    return _follow(problem, first, "strength limit on", phases, backend, iterations, tolerance, log, offset,
+                   deadline), phases
 
 
 #: BLAS threads during a prediction.  Its products are small (a few thousand rows by 11-13 columns), where

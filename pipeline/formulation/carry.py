@@ -52,28 +52,32 @@ class TrunkClearance(Term):
         return {p for p, _ in held} | set(TRUNK_LINE) if held else set()
 
     @cached_property
-    def _layout(self) -> tuple[np.ndarray, list[str], np.ndarray]:
-        """Rows: every instant for each held point, in that order (samples, points, clearances).  A stage
-        change's second sample is the first one's instant: its row would be a copy (a rank-deficient
-        Jacobian), so it has none (``Samples.repeat``)."""
+    def _layout(self) -> tuple[np.ndarray, np.ndarray, list[str], np.ndarray]:
+        """Rows: every instant for each held point, in that order (samples of the rows, the instants, the
+        points, the clearances).  A stage change's second sample is the first one's instant: its row would be
+        a copy (a rank-deficient Jacobian), so it has none (``Samples.repeat``)."""
         instants = np.flatnonzero(~self.problem.samples.repeat)
         held = held_clear(self.problem.scenario)
         rows = np.tile(instants, len(held))
-        return rows, [p for p, _ in held], np.repeat([c for _, c in held], len(instants))
+        return rows, instants, [p for p, _ in held], np.repeat([c for _, c in held], len(instants))
+
+    @cached_property
+    def _trunk_length(self) -> float:
+        """``|s - h|`` [m]: the shoulder's distance from the hip, fixed by the rigid trunk."""
+        return float(np.linalg.norm(self.problem.body.local_point(TRUNK_LINE[1])))
 
     def rows(self) -> np.ndarray:
         return self._layout[0]
 
     def bounds(self):
-        _, _, clear = self._layout
+        clear = self._layout[3]
         return clear.copy(), np.full(len(clear), np.inf)
 
     def evaluate(self, ev: Evaluation) -> TermValue:
-        rows, points, _ = self._layout
-        instants = rows[:len(rows) // max(len(points), 1)]
+        rows, instants, points, _ = self._layout
         hip, _, j_hip, _ = ev.point(TRUNK_LINE[0])
         top, _, j_top, _ = ev.point(TRUNK_LINE[1])
-        length = float(np.linalg.norm(self.problem.body.local_point(TRUNK_LINE[1])))   # from the hip
+        length = self._trunk_length
         u, ju = (top - hip)[instants], (j_top - j_hip)[instants]     # (m, 2), (m, 2, 13)
         values, grads = [], []
         for point in points:
