@@ -289,3 +289,49 @@ def test_torques_from_the_evaluations_points_equal_those_from_every_point():
     missing = np.setdiff1d(np.arange(len(problem.kin.names)), problem.kinematic_points)[:1]
     with pytest.raises(KeyError, match="not computed"):
         held.slot(missing)
+
+
+def test_a_point_moves_with_the_coordinates_of_its_chain_only(body, kin):
+    """``Kinematics.coordinates``: every non-zero derivative of a point's x (y) lies in its mask, which for a
+    foot point is the pelvis's x (y), the trunk and that leg's three joints; a row built on a foot point
+    declares only these (``Term.row_coordinates``), so a mask that missed one would cut a derivative."""
+    from tests.conftest import random_state
+
+    q, qd, qdd = random_state(np.random.default_rng(5), 6, body)
+    data = kin.evaluate(q, qd, qdd, derivatives=True)
+    for axis in (0, 1):
+        mask = kin.coordinates(kin.names, axis)                                  # (K, 13)
+        for field in ("jac", "dvel_dq", "dacc_dq", "dacc_dqd"):
+            nonzero = np.any(getattr(data, field)[:, :, axis] != 0.0, axis=0)  # (K, 13)
+            assert not np.any(nonzero & ~mask), (field, axis)
+    names = [c for c, m in zip(body.coordinates, kin.coordinates("l_toe", 1)[0], strict=True) if m]
+    assert names == ["pelvis_y", "l_hip", "l_knee", "l_ankle", "trunk"]
+    # control: the left toe's mask does not cover the right toe's derivatives
+    right = np.any(data.jac[:, kin.index["r_toe"], 1] != 0.0, axis=0)
+    assert np.any(right & ~kin.coordinates("l_toe", 1)[0])
+
+
+def test_a_row_declared_on_too_few_coordinates_fails_the_derivative_check():
+    """Negative control of the narrowed structures: a stance row that claimed not to move with the knees
+    would lose the knees' derivatives, which the finite-difference check of the registry sees."""
+    from pipeline.derivcheck import check_jacobian
+
+    problem, x0 = small_problem()
+    term = next(t for t in problem.constraints if t.name == "stance_height")
+    x = x0 + np.random.default_rng(0).normal(0.0, 0.01, x0.shape)
+
+    def fun(z):
+        return term.evaluate(problem.evaluate(z)).value
+
+    def jac(z):
+        return term.evaluate(problem.evaluate(z)).jac
+
+    assert check_jacobian("stance_height", fun, jac, x, rtol=1e-6).passed
+    narrowed = term.row_coordinates().copy()
+    narrowed[:, [problem.body.coordinate_index(c) for c in ("l_knee", "r_knee")]] = False
+    term.__dict__["_coordinates"] = narrowed
+    try:
+        assert jac(x).nnz < len(narrowed) * (4 * 5 + problem.layout.time_width)
+        assert not check_jacobian("stance_height", fun, jac, x, rtol=1e-6).passed
+    finally:
+        del term.__dict__["_coordinates"]
