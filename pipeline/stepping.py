@@ -7,6 +7,7 @@ The pattern (a sequence of stage types) is scenario data.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 #: stage type -> (points on the ground, trailing point, leading point); LH = left heel etc.
@@ -69,7 +70,12 @@ def support_points(stage_list, stage_of, foot_points: dict[str, str]) -> tuple[l
 
 
 def stages(pattern: tuple[str, ...] | list[str]) -> tuple[Stage, ...]:
-    """The stages of a stepping pattern."""
+    """The stages of a stepping pattern (immutable, built once per pattern: the replay asks at every step)."""
+    return _stages(tuple(pattern))
+
+
+@functools.lru_cache(maxsize=64)
+def _stages(pattern: tuple[str, ...]) -> tuple[Stage, ...]:
     out = []
     for i, kind in enumerate(pattern):
         contact, trailing, leading = STAGES[kind]

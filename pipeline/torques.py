@@ -64,7 +64,11 @@ def leading_share(x_zmp, x_trailing, x_leading, clip: bool = True) -> np.ndarray
     smooth form the optimizer differentiates, ``smooth_share`` (the two agree
     wherever the ZMP is inside the support, which the constraints enforce: at a
     stage change the ZMP sits exactly on a point, where the clipped share has a kink).
+    Three floats give a float, by the same rule without NumPy (the replay asks once per time step).
     """
+    if clip and isinstance(x_zmp, float) and isinstance(x_trailing, float) and isinstance(x_leading, float):
+        gap = x_leading - x_trailing
+        return 0.5 if abs(gap) <= MIN_GAP_M else min(max((x_zmp - x_trailing) / gap, 0.0), 1.0)
     return _share(x_zmp, x_trailing, x_leading, clip)[0]
 
 

@@ -61,6 +61,13 @@ def test_trajectory_csv_and_result_json_carry_the_torques(tmp_path):
 def test_the_ground_force_goes_where_the_zmp_is():
     assert np.allclose(leading_share([0.0, 0.05, 0.2, -1.0], 0.0, 0.2), [0.0, 0.25, 1.0, 0.0])
     assert leading_share(0.3, 0.1, 0.1) == 0.5
+    # three floats take a path without NumPy: the same numbers as the array path, edge cases included
+    rng = np.random.default_rng(2)
+    xs = np.concatenate([rng.uniform(-1, 1, (200, 3)), [[0.0, 0.0, 0.0], [0.1, 0.2, 0.2], [0.2, 0.2, 0.1],
+                                                        [0.3, 0.1, 0.1 + 1e-10], [0.5, 0.0, 1.0]]])
+    for x, a, b in xs:
+        one = leading_share(float(x), float(a), float(b))
+        assert isinstance(one, float) and one == float(leading_share(np.array([x]), a, b)[0]), (x, a, b)
 
 
 def test_torques_with_moments_and_loads_anywhere_agree_with_mujoco(body):

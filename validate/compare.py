@@ -95,7 +95,7 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
     err = cop - rec.zmp_ref
     raw_loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
     raw_err = rec.cop - rec.zmp_ref
-    single = np.array([plan.stages[j].support == "SS" for j in rec.stage])
+    single = np.array([st.support == "SS" for st in plan.stages], bool)[rec.stage]
 
     def rms(mask):
         return float(np.sqrt(np.mean(err[mask] ** 2))) if np.any(mask) else float("nan")
