@@ -159,29 +159,27 @@ class Kinematics:
         A = self.A
         dphi, ddphi = qd @ A.T, qdd @ A.T                        # (n, S)
         ux, uy = self.chain_vectors(q, points)                   # (n, K, S)
-        vx, vy = -uy, ux
-        w, a = dphi[:, None, :], ddphi[:, None, :]
+        u = np.stack((ux, uy), axis=2)                            # (n, K, 2, S)
+        v = np.stack((-uy, ux), axis=2)                           # J u
+        w, a = dphi[:, None, None, :], ddphi[:, None, None, :]
         w2 = w * w
         P = q[:, [self.ix, self.iy]][:, None, :]
         Pd = qd[:, [self.ix, self.iy]][:, None, :]
         Pdd = qdd[:, [self.ix, self.iy]][:, None, :]
-        pos = P + np.stack((ux.sum(-1), uy.sum(-1)), axis=-1)
-        vel = Pd + np.stack(((w * vx).sum(-1), (w * vy).sum(-1)), axis=-1)
-        acc = Pdd + np.stack(((a * vx - w2 * ux).sum(-1), (a * vy - w2 * uy).sum(-1)), axis=-1)
+        pos = P + u.sum(-1)
+        vel = Pd + (w * v).sum(-1)
+        acc = Pdd + (a * v - w2 * u).sum(-1)
         held = None if points is None else np.asarray(points, int)
         if not derivatives:
             return KinematicsData(pos, vel, acc, points=held)
         # Jacobians w.r.t. the absolute angles phi (n, K, 2, S), mapped to q by A.
-        u = np.stack((ux, uy), axis=2)
-        v = np.stack((vx, vy), axis=2)
-        w, a, w2 = w[:, :, None, :], a[:, :, None, :], w2[:, :, None, :]
 
         def to_q(m):                     # (n, K, 2, S) @ A as one (n K 2, S) x (S, 13) product
             return (m.reshape(-1, m.shape[-1]) @ A).reshape(m.shape[:-1] + (A.shape[1],))
         jac = to_q(v)
         dvel_dq = to_q(-w * u)
         dacc_dq = to_q(-a * u - w2 * v)
-        dacc_dqd = to_q(-2.0 * w * u)
+        dacc_dqd = 2.0 * dvel_dq                                  # d acc / d qd = -2 w u A, exactly twice it
         jac[:, :, 0, self.ix] += 1.0
         jac[:, :, 1, self.iy] += 1.0
         return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd, (ux, uy), held)
