@@ -121,24 +121,6 @@ class Kinematics:
             vec = body.local_point(seg.origin)
             seg = body.segment(seg.parent)
 
-    def coordinates(self, points, axis: int | None = None) -> np.ndarray:
-        """Which coordinates each of the points (names or indices into ``names``) moves: (K, 13) bool.
-
-        A point's position, velocity and acceleration depend on ``pelvis_x``, ``pelvis_y`` and the joints of
-        the segments on its chain that carry a non-zero vector ``c_s`` (``A``'s 1s there), and on nothing
-        else, structurally: every other column of ``jac``, ``dvel_dq``, ``dacc_dq`` and ``dacc_dqd`` is an
-        exact 0.0.  ``axis`` 0 (x) or 1 (y): that component only, which does not move with the other
-        pelvis coordinate.  A term built on a few points declares only these (``Term.row_coordinates``).
-        """
-        k = np.array([self.index[p] if isinstance(p, str) else int(p) for p in np.atleast_1d(points)], int)
-        on_chain = np.abs(self.C[k]).sum(axis=-1) > 0.0                      # (K, S)
-        out = (on_chain.astype(float) @ (self.A != 0.0)) > 0.0                  # (K, 13)
-        if axis in (None, 0):
-            out[:, self.ix] = True
-        if axis in (None, 1):
-            out[:, self.iy] = True
-        return out
-
     def evaluate(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None,
                  derivatives: bool = False, points: np.ndarray | None = None) -> KinematicsData:
         """Positions, velocities and accelerations of the points.

@@ -35,10 +35,6 @@ class Boundary(Term):
         targets = np.array([t for *_, t in self._items()], float)
         return targets, targets.copy()
 
-    def row_coordinates(self):
-        kin, k = self.problem.kin, self.problem.body.n_coordinates
-        return np.array([kin.coordinates(point, axis)[0] for point, _, axis, _ in self._items()], bool).reshape(-1, k)
-
     def evaluate(self, ev):
         items = self._items()
         rows = self.rows()
@@ -48,7 +44,7 @@ class Boundary(Term):
             pos, _, jac, _ = ev.point(point)
             val[i] = pos[row, axis]
             gq[i] = jac[row, axis]
-        return TermValue(val, ev.chain(rows, gq, coordinates=self.row_coordinates()), rows)
+        return TermValue(val, ev.chain(rows, gq), rows)
 
 
 @register
@@ -169,16 +165,6 @@ class TaskStates(Term):
         m = len(self._items())
         return np.zeros(m), np.zeros(m)
 
-    def row_coordinates(self):
-        """A row's coordinate and, for a steady row, its start coordinate (at both of its samples)."""
-        items = self._items()
-        out = np.zeros((len(items), self.problem.body.n_coordinates), bool)
-        for i, (_, c, _, other) in enumerate(items):
-            out[i, c] = True
-            if other is not None:
-                out[i, other] = True
-        return out
-
     def evaluate(self, ev):
         items = self._items()
         m, k = len(items), ev.q.shape[1]
@@ -190,8 +176,7 @@ class TaskStates(Term):
         one[np.arange(m), cols] = 1.0
         position = ~velocity & ~accel
         val = np.where(velocity, ev.qd[rows, cols], np.where(accel, ev.qdd[rows, cols], ev.q[rows, cols]))
-        keep = self.row_coordinates()
-        jac = ev.chain(rows, one * position[:, None], one * velocity[:, None], one * accel[:, None], coordinates=keep)
+        jac = ev.chain(rows, one * position[:, None], one * velocity[:, None], one * accel[:, None])
         paired = np.array([other is not None for *_, other in items])
         if np.any(paired):                       # steady rows: minus the (mirrored) start state
             others = np.array([other for *_, other in items if other is not None], int)
@@ -199,5 +184,5 @@ class TaskStates(Term):
             at_start[np.flatnonzero(paired), others] = 1.0
             vel = velocity[:, None]
             val[paired] -= np.where(velocity[paired], ev.qd[0, others], ev.q[0, others])
-            jac = jac - ev.chain(np.zeros(m, int), at_start * ~vel, at_start * vel, coordinates=keep)
+            jac = jac - ev.chain(np.zeros(m, int), at_start * ~vel, at_start * vel)
         return TermValue(val, jac, rows)

@@ -73,17 +73,6 @@ class TrunkClearance(Term):
         clear = self._layout[3]
         return clear.copy(), np.full(len(clear), np.inf)
 
-    @cached_property
-    def _coordinates(self) -> np.ndarray:
-        """Per row: the coordinates that move the hip, the shoulder or the row's holding point."""
-        rows, instants, points, _ = self._layout
-        kin = self.problem.kin
-        line = kin.coordinates(list(TRUNK_LINE)).any(axis=0)
-        return np.repeat(kin.coordinates(points) | line, len(instants), axis=0)
-
-    def row_coordinates(self):
-        return self._coordinates
-
     def evaluate(self, ev: Evaluation) -> TermValue:
         rows, instants, points, _ = self._layout
         hip, _, j_hip, _ = ev.point(TRUNK_LINE[0])
@@ -98,4 +87,4 @@ class TrunkClearance(Term):
             grads.append((ju[:, 1] * v[:, 0, None] + u[:, 1, None] * jv[:, 0]
                           - ju[:, 0] * v[:, 1, None] - u[:, 0, None] * jv[:, 1]) / length)
         gq = np.concatenate(grads)
-        return TermValue(np.concatenate(values), ev.chain(rows, gq, coordinates=self._coordinates), rows)
+        return TermValue(np.concatenate(values), ev.chain(rows, gq), rows)

@@ -24,7 +24,6 @@ class _PointRows(Term):
     value from a point's y or x velocity."""
 
     stage_points = "contact"
-    component = "y"              # "y" or "xd" (x velocity), see _values
 
     def point_rows(self, stage: Stage) -> tuple[str, ...]:
         return getattr(stage, self.stage_points)
@@ -56,17 +55,6 @@ class _PointRows(Term):
     def rows(self):
         return self._layout()[0]
 
-    @cached_property
-    def _coordinates(self) -> np.ndarray:
-        """Per row, the coordinates that move its point's y (or x) (``Kinematics.coordinates``)."""
-        _, names = self._layout()
-        feet = self.problem.body.foot_points
-        axis = 1 if self.component == "y" else 0
-        return self.problem.kin.coordinates([feet[name] for name in names], axis).reshape(len(names), -1)
-
-    def row_coordinates(self):
-        return self._coordinates
-
     def _values(self, ev: Evaluation, component: str):
         rows, names = self._layout()
         val = np.empty(len(rows))
@@ -83,12 +71,13 @@ class _PointRows(Term):
                 val[sel] = vel[r, 0]
                 gq[sel] = dvel[r, 0]
                 gqd[sel] = jac[r, 0]
-        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None, coordinates=self._coordinates)
+        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None)
 
 
 class _Band(_PointRows):
     """Rows ``|value| <= tolerance`` for the points ``point_rows`` names; subclasses set the value and tolerance."""
 
+    component = "y"              # "y" or "xd" (x velocity), see _PointRows._values
     band_option = "stance_tolerance"
 
     def bounds(self):
@@ -158,5 +147,5 @@ class Clearance(_PointRows):
         return lows, np.full(len(rows), np.inf)
 
     def evaluate(self, ev):
-        rows, val, jac = self._values(ev, self.component)
+        rows, val, jac = self._values(ev, "y")
         return TermValue(val, jac, rows)

@@ -102,21 +102,12 @@ class Evaluation:
         return self.problem.sample_columns[rows], np.concatenate([v.reshape(len(rows), -1), t], axis=1)
 
     def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
-              gqdd: np.ndarray | None = None, coordinates: np.ndarray | None = None) -> sparse.csr_array:
-        """The Jacobian (R, n) w.r.t. x of per-sample quantities (``local``), as a CSR array.
-
-        ``coordinates`` (R, 13) bool: the coordinates each row depends on (``Term.row_coordinates``); the
-        array then holds only their control-point columns (and the end times), the pattern its term's
-        ``structure`` declares.  The gradients must be 0 on the others (the sparsity test checks it).
-        """
+              gqdd: np.ndarray | None = None) -> sparse.csr_array:
+        """The Jacobian (R, n) w.r.t. x of per-sample quantities (``local``), as a CSR array."""
         cols, vals = self.local(rows, gq, gqd, gqdd)
-        n = self.problem.layout.n
-        if coordinates is None:
-            indptr = np.arange(len(rows) + 1) * cols.shape[1]
-            return sparse.csr_array((vals.ravel(), cols.ravel(), indptr), shape=(len(rows), n))
-        keep = self.problem.layout.column_mask(coordinates)
-        indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))])
-        return sparse.csr_array((vals[keep], cols[keep], indptr), shape=(len(rows), n))
+        width = cols.shape[1]
+        return sparse.csr_array((vals.ravel(), cols.ravel(), np.arange(len(rows) + 1) * width),
+                                shape=(len(rows), self.problem.layout.n))
 
     def gradient(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
                  gqdd: np.ndarray | None = None) -> np.ndarray:

@@ -104,13 +104,6 @@ class Layout:
         ctrl = (span[:, None] - DEGREE) * self.n_coord + np.arange(ACTIVE * self.n_coord)
         return np.concatenate([ctrl, self.time_window(span)[0]], axis=1)
 
-    def column_mask(self, coordinates: np.ndarray) -> np.ndarray:
-        """Which of a sample's ``row_columns`` (52 + W) a row keeps when it depends on the ``coordinates``
-        (R, 13) bool only: those coordinates of each of the four control points, and every end time."""
-        coordinates = np.asarray(coordinates, bool)
-        return np.concatenate([np.tile(coordinates, ACTIVE), np.ones((len(coordinates), self.time_width), bool)],
-                              axis=1)
-
     @functools.cached_property
     def hessian(self) -> HessianPattern:
         """The cost Hessian's sparsity: each span's (52 + W)^2 block, and the diagonal (``HessianPattern``)."""

@@ -102,27 +102,14 @@ class Term:
         distant samples lists them."""
         return [(int(s),) for s in self.rows()]
 
-    def row_coordinates(self) -> np.ndarray | None:
-        """The coordinates each row depends on, (R, 13) bool, or None for all of them (the default).  A row
-        built on a foot point does not move with the other leg or the arms (``Kinematics.coordinates``): its
-        ``structure`` then leaves those control-point columns out, and so must its Jacobian (``Evaluation.chain``
-        with the same ``coordinates``)."""
-        return None
-
     def structure(self) -> list[np.ndarray]:
         """The columns of x each row may touch: the union of its samples' ``Layout.row_columns`` (4 control
-        points and their end times each; of the control points only the ``row_coordinates``), or every
-        column when ``dense``."""
+        points and their end times each), or every column when ``dense``."""
         n = self.problem.layout.n
         if self.dense:
             return [np.arange(n) for _ in self.rows()]
         columns = self.problem.sample_columns
-        coordinates = self.row_coordinates()
-        if coordinates is None:
-            return [np.unique(columns[list(samples)]) for samples in self.row_samples()]
-        keep = self.problem.layout.column_mask(coordinates)                  # (R, 52 + W)
-        return [np.unique(columns[list(samples)][:, k]) for samples, k in
-                zip(self.row_samples(), keep, strict=True)]
+        return [np.unique(columns[list(samples)]) for samples in self.row_samples()]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``lower <= g(x) <= upper`` per row (constraints)."""
