@@ -219,3 +219,23 @@ def _derivative(lower: _Dual, k: _Dual, p: int, m: int) -> _Dual:
     a = lower.slice(slice(0, cnt)).safe_div(k.slice(slice(p, p + cnt)) - k.slice(slice(0, cnt)))
     b = lower.slice(slice(1, 1 + cnt)).safe_div(k.slice(slice(p + 1, p + 1 + cnt)) - k.slice(slice(1, 1 + cnt)))
     return (a - b).scale(float(p))
+
+
+def fit_control_points(B: np.ndarray, values: np.ndarray, tie_start: bool = False,
+                       tie_end: bool = False) -> np.ndarray:
+    """Control points (n_ctrl, k) fitting ``values`` (samples, k) at the rows of the basis ``B`` (samples, n_ctrl)
+    by least squares; ``tie_start`` (``tie_end``) makes the first (last) three one point, which on a clamped knot
+    vector is zero velocity and acceleration at that end exactly (``c_1 = c_0`` and ``c_2 = c_1``)."""
+    if not (tie_start or tie_end):
+        return np.linalg.lstsq(B, values, rcond=None)[0]
+    n = B.shape[1]
+    group = np.arange(n)
+    if tie_start:
+        group[:3] = 0
+    if tie_end:
+        group[n - 3:] = n - 3
+    used, tied = np.unique(group, return_inverse=True)
+    T = np.zeros((n, len(used)))
+    T[np.arange(n), tied] = 1.0
+    reduced, *_ = np.linalg.lstsq(B @ T, values, rcond=None)
+    return T @ reduced

@@ -16,7 +16,13 @@ Never a stored solution.  The template
 4. sets the pelvis as high as the stance legs reach, solves both legs (and
    both arms, for hand targets) by two-link inverse kinematics, swings the
    arms against the legs otherwise;
-5. fits the spline control points to it by least squares.
+5. at an end whose task state is ``rest``, eases the template's clock in
+   the first (last) stage, ``tau = T_j f(t / T_j)`` with the quintic
+   ``f(s) = 6 s^3 - 8 s^4 + 3 s^5`` (``f'`` and ``f''`` zero at the rest
+   end, ``f(1) = 1``, ``f'(1) = 1``, ``f''(1) = 0``: the other stages keep
+   their timing), so that the guess stands still there as the task rows ask;
+6. fits the spline control points to it by least squares, the three at a
+   ``rest`` end tied (zero velocity and acceleration there).
 
 It assumes limbs that are straight in the neutral pose (true of ``human13``).
 """
@@ -30,7 +36,7 @@ from scipy.linalg import solve_banded
 from scipy.optimize import brentq
 
 from pipeline.body import Body
-from pipeline.bspline import basis_samples
+from pipeline.bspline import basis_samples, fit_control_points
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.limbs import Geometry, rot, rotated, smoothsteps, two_links
@@ -278,6 +284,20 @@ class Template:
             return x0 + speed * t + self._lean_offset()
         return np.interp(t, *self._path)
 
+    def task_time(self, t: np.ndarray) -> np.ndarray:
+        """The template's clock [s] at the times ``t`` [s]: ``t`` itself, but eased (module docstring, 5) in the first
+        stage when the task starts at ``rest`` and in the last when it ends there."""
+        tau = np.array(t, float)
+        start, end = self.scenario.boundary_states
+        first, last, total = self.durations[0], self.durations[-1], self.times[-1]
+        if start == "rest":
+            at = tau < first
+            tau[at] = first * _ease(tau[at] / first)
+        if end == "rest":
+            at = tau > total - last
+            tau[at] = total - last * _ease((total - tau[at]) / last)
+        return tau
+
     def pose(self, t: float) -> np.ndarray:
         """Generalized coordinates q (13,) of the template at time t."""
         return self.poses(np.array([float(t)]))[0]
@@ -393,6 +413,12 @@ class Template:
         return t, c - (com[:, 0] - pelvis)
 
 
+def _ease(s: np.ndarray) -> np.ndarray:
+    """``f(s) = 6 s^3 - 8 s^4 + 3 s^5`` on [0, 1]: ``f(0) = f'(0) = f''(0) = 0``, ``f(1) = f'(1) = 1``, ``f''(1) = 0``,
+    increasing (``f' = s^2 (18 - 32 s + 15 s^2) > 0`` for s > 0)."""
+    return s ** 3 * (6.0 - 8.0 * s + 3.0 * s ** 2)
+
+
 def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndarray,
                   upper: np.ndarray) -> tuple[np.ndarray, Template]:
     """Design vector of the template fitted to the spline basis, within the bounds ``lower``/``upper``."""
@@ -403,8 +429,9 @@ def initial_guess(scenario: Scenario, body: Body, layout: Layout, lower: np.ndar
     span = np.repeat(np.arange(3, 3 + n_spans), FIT_SAMPLES_PER_SPAN)
     frac = np.tile(np.linspace(0.0, 1.0, FIT_SAMPLES_PER_SPAN), n_spans)
     basis = basis_samples(knots, None, span, frac)
-    poses = template.poses(basis.t)
-    ctrl, *_ = np.linalg.lstsq(basis.dense(layout.n_ctrl), poses, rcond=None)
+    poses = template.poses(template.task_time(basis.t))
+    start, end = (state == "rest" for state in scenario.boundary_states)
+    ctrl = fit_control_points(basis.dense(layout.n_ctrl), poses, tie_start=start, tie_end=end)
     x = layout.join(ctrl, durations)
     return np.clip(x, lower, upper), template
 

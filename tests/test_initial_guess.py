@@ -80,3 +80,49 @@ def test_two_links_reach_the_targets_with_the_middle_joint_on_the_asked_side():
     far = base + 2.0 * (target - base) / dist[:, None]
     a1, a2 = two_links(base, far, 0.45, 0.4, +1.0)
     np.testing.assert_allclose(np.angle(np.exp(1j * (a1 - a2))), 0.0, atol=1e-3)   # straight, at the target
+
+
+@pytest.mark.parametrize("states", [("rest", "rest"), ("rest", "free"), ("free", "rest")])
+def test_the_guess_stands_still_at_a_rest_end(states):
+    """At a ``rest`` end the guess's velocities and accelerations are zero (the three control points there
+    are tied), so its task-state rows hold from the start; at a ``free`` end the fitted walk moves (the
+    control).  Before the tie, pickup-250's guess started with 584 rad/s^2 at the knees."""
+    from dataclasses import replace
+
+    from pipeline.predict import build_problem
+
+    problem, x0, _ = build_problem(replace(load_scenario("walk"), boundary_states=states))
+    ev = problem.evaluate(x0)
+    for at, state in zip((0, -1), states, strict=True):
+        moving = max(np.abs(ev.qd[at]).max(), np.abs(ev.qdd[at]).max())
+        if state == "rest":
+            assert moving < 1e-9, (at, moving)
+        else:
+            assert moving > 0.1, (at, moving)
+    assert problem.violations(x0)["task_states"] < 1e-9
+
+
+def test_the_eased_clock_keeps_the_stage_times_and_starts_from_rest():
+    """``Template.task_time`` at a rest end: tau(0) = 0 with tau' = tau'' = 0 (finite differences), tau' = 1 at
+    the end of the first stage and beyond it tau = t; increasing; the identity where both ends are free."""
+    from dataclasses import replace
+
+    scenario = replace(load_scenario("walk"), boundary_states=("rest", "rest"))
+    template = Template(scenario, scenario.body(), initial_durations(scenario))
+    first, last, total = template.durations[0], template.durations[-1], template.times[-1]
+    h = 1e-6                                                  # tau(h) = 6 h^3 / T_1^2: tau' ~ 6 (h / T_1)^2
+    tau = template.task_time(np.array([0.0, h, 2 * h]))
+    assert tau[0] == 0.0
+    assert abs((tau[1] - tau[0]) / h) < 1e-6                  # a clock not eased: 1
+    assert abs((tau[2] - 2 * tau[1] + tau[0]) / h ** 2) < 1e-2   # tau'' ~ 36 h / T_1^2
+    end = template.task_time(np.array([total - 2 * h, total - h, total]))
+    assert end[-1] == pytest.approx(total) and abs((end[2] - end[1]) / h) < 1e-6
+    h = 1e-4
+    around = template.task_time(np.array([first - h, first, first + h]))
+    assert (around[2] - around[0]) / (2 * h) == pytest.approx(1.0, abs=1e-6)
+    middle = np.linspace(first, total - last, 50)
+    np.testing.assert_array_equal(template.task_time(middle), middle)
+    dense = template.task_time(np.linspace(0.0, total, 2001))
+    assert np.all(np.diff(dense) > 0)
+    free = Template(load_scenario("walk"), scenario.body(), template.durations)
+    np.testing.assert_array_equal(free.task_time(dense), dense)

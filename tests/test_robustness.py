@@ -135,3 +135,25 @@ def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(
     write_run(pred, tmp_path / "run")
     validation = validate_plan(load_plan(tmp_path / "run"))
     assert validation.passed, validation.failed()
+
+
+def test_a_longer_heavier_pickup_from_rest_converges_and_validates(tmp_path):
+    """pickup-250 with an 89.5 kg, 1.84 m body carrying 20.2 kg 2.49 m in 3.0 s, rest to rest (a scenario of
+    the kind a user writes; found in a campaign of random ones): with a guess whose ends did not stand still
+    (the fitted walk moved at 340 rad/s^2 there) its kinematic phase stalled and every strategy ended
+    infeasible; from the guess that stands still at a rest end it converges and validates."""
+    from validate.compare import validate_plan
+    from validate.mjcf import write_run
+    from validate.plan import load_plan
+
+    base = load_scenario("pickup-250")
+    box = replace(base.loads[0], mass=20.2)
+    ends = tuple(replace(bc, x=0.4 if bc.at == "start" else 2.89, y=0.84 if bc.at == "start" else 0.91)
+                 for bc in base.boundary)
+    scenario = replace(base, name="pickup-202-long", mass=89.5, height=1.84, total_time=3.0, loads=(box,),
+                       boundary=ends)
+    pred = predict(scenario)
+    assert pred.result.converged, f"{pred.result.status.value} {pred.result.message}"
+    write_run(pred, tmp_path / "run")
+    validation = validate_plan(load_plan(tmp_path / "run"))
+    assert validation.passed, validation.failed()
