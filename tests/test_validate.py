@@ -299,3 +299,26 @@ def test_a_carried_object_must_be_in_the_model_the_plan_is_validated_in(tmp_path
         assert main(["validate", str(run)]) == 2
         err = capsys.readouterr().err
         assert "loads" in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("scipy_default", [False, True])
+def test_the_filtered_cop_follows_a_fast_swing_to_the_last_instant(scipy_default, monkeypatch):
+    """A CoP that swings 20 cm in the last 60 ms (a plan that comes to rest, its ZMP moving up to 6 m/s), under a
+    constant 800 N: the zero-phase filter's output stays within 1 cm of it up to the last instant with the ends
+    padded over three cutoff periods; with SciPy's default padding (15 samples here: the control) it is off by
+    3 cm there (on replays of plans ending at rest, by up to 16 cm)."""
+    from types import SimpleNamespace
+
+    import validate.compare as compare
+
+    dt = 2.5e-4
+    if scipy_default:                     # 3 x max(len(a), len(b)) = 15 samples, as cutoff periods
+        monkeypatch.setattr(compare, "FILTER_PAD_PERIODS", 15 * compare.FORCE_FILTER_HZ * dt)
+    t = np.arange(0.0, 1.0, dt)
+    s = np.clip((t - 0.94) / 0.06, 0.0, 1.0)
+    cop = 0.05 * np.sin(2 * np.pi * t) - 0.2 * s ** 3 * (10 - 15 * s + 6 * s ** 2)
+    grf = np.column_stack([np.zeros_like(t), np.full_like(t, 800.0)])
+    rec = SimpleNamespace(t=t, grf=grf, cop=cop, cop_moment=cop * 800.0)
+    _, filtered = compare.filtered_force(rec)
+    end = np.abs(filtered - cop)[t > 0.9].max()
+    assert (end > 0.02) if scipy_default else (end < 0.01), end

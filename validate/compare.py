@@ -23,6 +23,12 @@ DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
 #: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
 #: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
 FORCE_FILTER_HZ = 20.0
+#: The zero-phase filter extends the signal at both ends by its point reflection over this many cutoff periods
+#: (0.15 s at 20 Hz: the filter's response has died out).  SciPy's default, 3 x the filter order in samples (4 ms
+#: here), is far shorter than that response: the filtered CoP then left the raw one at the last instant of every plan
+#: ending at rest, by up to 16 cm, where the raw CoP followed the planned ZMP within 1 cm (a random pickup failed
+#: ``cop_zmp_max_m`` so; 10 of 12 pickups had their largest error at that instant).
+FILTER_PAD_PERIODS = 3.0
 #: The replay starts with unloaded soft contacts, which take a few milliseconds to reach the planned
 #: load; the CoP, force and friction measures skip this settling window [s].
 SETTLE_S = 0.02
@@ -76,8 +82,9 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
         return rec.grf.copy(), rec.cop.copy()
     dt = float(rec.t[1] - rec.t[0])
     b, a = butter(4, cutoff_hz, fs=1.0 / dt)
-    grf = filtfilt(b, a, rec.grf[1:], axis=0)
-    moment = filtfilt(b, a, rec.cop_moment[1:])
+    pad = min(int(round(FILTER_PAD_PERIODS / (cutoff_hz * dt))), len(rec.t) - 2)
+    grf = filtfilt(b, a, rec.grf[1:], axis=0, padlen=pad)
+    moment = filtfilt(b, a, rec.cop_moment[1:], padlen=pad)
     grf = np.vstack([rec.grf[:1], grf])
     with np.errstate(invalid="ignore", divide="ignore"):
         cop = np.concatenate([rec.cop[:1], moment / grf[1:, 1]])
