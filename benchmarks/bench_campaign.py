@@ -1,0 +1,118 @@
+"""Scenarios nobody wrote for the tests: random bodies, loads, slopes, patterns and tasks, each optimized and validated.
+
+From a seed this draws ``--count`` scenarios of the kinds a user writes,
+each as a YAML file (kept with ``--keep DIR``) read by the same loader as
+``gaitzmp``: level walks (9, 5 and 17 stages, right foot first, from and to
+rest), pushes and pulls at the shoulder (up to half the body weight, some
+on a slope), climbs and descents, a box carried in both hands from rest at
+a table to rest at a shelf (with the strength limit), a bag in one hand.
+Bodies 55-105 kg and 1.55-1.95 m; steps 0.40-0.60 of a 1.75 m body's
+0.5 m scaled by the height; paces 0.55-1.0 m/s.  Every one is optimized
+from its generic initial guess and, when it converged, validated in MuJoCo:
+one row each (status, iterations, solve s, strategy, validation or the
+failed checks), then the count of each verdict per kind.
+
+Run: ``python benchmarks/bench_campaign.py --seed 1 --count 24`` (about
+4 minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from pipeline.scenario import load_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_range import run_point  # noqa: E402  (the same optimize-and-validate step as the range map)
+
+KINDS = ("walk", "walk-5", "walk-17", "walk-right-first", "walk-rest", "push", "push-slope", "pull", "climb",
+         "pickup", "one-hand")
+TYPES = ("LDS", "LSS", "RDS", "RSS")
+MIRROR = {"LDS": "RDS", "LSS": "RSS", "RDS": "LDS", "RSS": "LSS"}
+
+
+def draw(rng: np.random.Generator, index: int) -> dict:
+    """One random scenario document (the YAML schema of ``models/scenarios``)."""
+    kind = str(rng.choice(KINDS))
+    mass = round(float(rng.uniform(55.0, 105.0)), 1)
+    height = round(float(rng.uniform(1.55, 1.95)), 2)
+    stages = {"walk-5": 5, "walk-17": 17}.get(kind, 9)
+    pattern = [TYPES[i % 4] for i in range(stages)]
+    if kind == "walk-right-first":
+        pattern = [MIRROR[s] for s in pattern]
+    steps = (stages - 1) // 2
+    stride = round(float(rng.uniform(0.4, 0.6)) * steps * height / 1.75, 2)
+    pace = float(rng.uniform(0.55, 1.0)) if kind.startswith("walk") else float(rng.uniform(0.6, 0.85))
+    doc = {"name": f"r{index:02d}-{kind}", "body": {"model": "human13", "mass": mass, "height": height},
+           "ground": {"slope": 0.0, "friction": 1.0}, "loads": [],
+           "stepping": {"pattern": pattern, "duration_bounds": {"DS": [0.08, 0.4], "SS": [0.3, 0.9]},
+                        "total_time": round(stride / pace, 2)},
+           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_toe", "at": "end", "x": stride}],
+           "samples_per_stage": 10}
+    weight = mass * 9.81
+    if kind in ("push", "push-slope"):
+        force = round(float(rng.uniform(0.05, 0.5 if kind == "push" else 0.35)) * weight, -1)
+        doc["loads"] = [{"point": "shoulder", "force": [-force, 0.0], "moment": 0.0}]
+    if kind == "push-slope":
+        doc["ground"]["slope"] = round(float(rng.uniform(-0.2, 0.25)), 2)
+    if kind == "pull":
+        doc["loads"] = [{"point": "shoulder", "force": [round(float(rng.uniform(0.05, 0.3)) * weight, -1), 0.0],
+                         "moment": 0.0}]
+    if kind == "climb":
+        doc["ground"]["slope"] = round(float(rng.choice([-1.0, 1.0]) * rng.uniform(0.1, 0.5)), 2)
+    if kind == "walk-rest":
+        doc["boundary_states"] = {"start": "rest", "end": "rest"}
+    if kind == "one-hand":
+        doc["loads"] = [{"name": "bag", "points": ["r_hand"], "mass": round(float(rng.uniform(3.0, 15.0)), 1)}]
+    if kind == "pickup":
+        box = round(float(rng.uniform(3.0, 22.0)), 1)
+        table, shelf = round(float(rng.uniform(0.7, 1.0)), 2), round(float(rng.uniform(0.8, 1.1)), 2)
+        doc["loads"] = [{"name": "box", "points": ["r_hand", "l_hand"], "mass": box, "clear_of_trunk": 0.25}]
+        doc["boundary"] = ([{"point": h, "at": "start", "x": 0.4, "y": table} for h in ("r_hand", "l_hand")]
+                           + [{"point": h, "at": "end", "x": round(stride + 0.4, 2), "y": shelf}
+                              for h in ("r_hand", "l_hand")])
+        doc["boundary_states"] = {"start": "rest", "end": "rest"}
+        doc["formulation"] = {"strength_limit": 1.0}
+    return doc
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--count", type=int, default=24)
+    parser.add_argument("--keep", type=Path, help="keep the scenario files and run directories here")
+    parser.add_argument("--no-validate", action="store_true", help="optimize only")
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    verdicts: dict = collections.defaultdict(collections.Counter)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = args.keep or Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        print(f"{'scenario':<22} {'kg':>6} {'m':>5} {'status':>15} {'iter':>5} {'solve s':>8}  {'strategy':<28} "
+              f"validation")
+        for i in range(args.count):
+            doc = draw(rng, i)
+            path = work / f"{doc['name']}.yaml"
+            path.write_text(yaml.safe_dump(doc, sort_keys=False))
+            row = run_point(load_scenario(str(path)), not args.no_validate, work)
+            body = doc["body"]
+            print(f"{doc['name']:<22} {body['mass']:>6.1f} {body['height']:>5.2f} {row['status']:>15} "
+                  f"{row['iterations']:>5d} {row['solve_s']:>8.1f}  {row['strategy']:<28} {row['validation']}",
+                  flush=True)
+            kind = doc["name"].split("-", 1)[1]
+            ok = row["status"] == "converged" and row["validation"] in ("pass", "-")
+            verdicts[kind]["pass" if ok else row["status"] if row["status"] != "converged" else "replay fails"] += 1
+    print()
+    for kind in sorted(verdicts):
+        print(f"{kind:<18} " + ", ".join(f"{v} {k}" for k, v in sorted(verdicts[kind].items())))
+
+
+if __name__ == "__main__":
+    main()
