@@ -132,8 +132,8 @@ class Evaluation:
         tc = (b[:, None, :, None] * d.transpose(0, 2, 1)[:, :, None, :]).reshape(n, -1)   # (n, W 4 k)
         tt = np.einsum("nkw,nkv->nwv", d, d)[:, pairs.w1, pairs.w2]              # (n, W (W + 1) / 2)
         values = np.concatenate([cc, tc, tt], axis=1) * weight[:, None]
-        where = pattern.position[self.problem.samples.span - 3][:, pairs.row, pairs.col]   # (n, pairs)
-        return np.bincount(where.ravel(), values.ravel(), minlength=len(pattern.rows))
+        where = _coordinate_where(self.problem, k, d.shape[2])
+        return np.bincount(where, values.ravel(), minlength=len(pattern.rows))
 
     def gauss_newton(self, rows: np.ndarray, weight: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
                      gqdd: np.ndarray | None = None) -> np.ndarray:
@@ -145,19 +145,13 @@ class Evaluation:
         """
         pattern = self.problem.layout.hessian
         _, v = self.local(rows, gq, gqd, gqdd)
-        group = self.problem.samples.span[rows] - 3
-        order = np.argsort(group, kind="stable")
-        g = group[order]
-        used, start, count = np.unique(g, return_index=True, return_counts=True)
-        slot = np.searchsorted(used, g)
-        at = (slot, np.arange(len(g)) - start[slot])               # each sorted row's (group, place) in a pad
-        pad = np.zeros((len(used), count.max(), v.shape[1]))
-        pad[at] = v[order]
+        plan = _span_groups(self.problem, rows)
+        pad = np.zeros((len(plan.used), plan.width, v.shape[1]))
+        pad[plan.at] = v[plan.order]
         wpad = np.zeros(pad.shape[:2])
-        wpad[at] = weight[order]
+        wpad[plan.at] = weight[plan.order]
         blocks = np.matmul((pad * wpad[:, :, None]).transpose(0, 2, 1), pad)
-        lower = pattern.lower[used]
-        return np.bincount(pattern.position[used][lower], blocks[lower], minlength=len(pattern.rows))
+        return np.bincount(plan.where, blocks[plan.lower], minlength=len(pattern.rows))
 
 
 @dataclass(frozen=True)
@@ -172,6 +166,47 @@ class _CoordinatePairs:
     j: np.ndarray
     w1: np.ndarray
     w2: np.ndarray
+
+
+@dataclass(frozen=True)
+class _SpanGroups:
+    """How ``Evaluation.gauss_newton`` pads rows by span and scatters the blocks (fixed by the rows): the rows'
+    ``order`` (stable, by span), the spans ``used``, each sorted row's (group, place) ``at`` in a pad of
+    ``width`` places, the blocks' lower-triangle mask ``lower`` and their entries' positions ``where``."""
+
+    order: np.ndarray
+    used: np.ndarray
+    at: tuple
+    width: int
+    lower: np.ndarray
+    where: np.ndarray
+
+
+def _span_groups(problem: Problem, rows: np.ndarray) -> _SpanGroups:
+    """``_SpanGroups`` of ``rows`` (sample indices), computed once per problem and rows."""
+    memo = problem.__dict__.setdefault("_span_groups_memo", {})
+    key = rows.tobytes()
+    if key not in memo:
+        pattern = problem.layout.hessian
+        group = problem.samples.span[rows] - 3
+        order = np.argsort(group, kind="stable")
+        g = group[order]
+        used, start, count = np.unique(g, return_index=True, return_counts=True)
+        slot = np.searchsorted(used, g)
+        lower = pattern.lower[used]
+        memo[key] = _SpanGroups(order, used, (slot, np.arange(len(g)) - start[slot]), int(count.max()), lower,
+                                pattern.position[used][lower])
+    return memo[key]
+
+
+def _coordinate_where(problem: Problem, k: int, width: int) -> np.ndarray:
+    """Where ``Evaluation.coordinate_gauss_newton``'s values go in ``Layout.hessian`` (raveled (n, pairs)),
+    computed once per problem."""
+    memo = problem.__dict__.setdefault("_coordinate_where_memo", {})
+    if (k, width) not in memo:
+        pairs = _coordinate_pairs(k, width)
+        memo[k, width] = problem.layout.hessian.position[problem.samples.span - 3][:, pairs.row, pairs.col].ravel()
+    return memo[k, width]
 
 
 @functools.lru_cache(maxsize=8)
