@@ -6,11 +6,14 @@ each as a YAML file (kept with ``--keep DIR``) read by the same loader as
 rest), pushes and pulls at the shoulder (up to half the body weight, some
 on a slope), climbs and descents, a box carried in both hands from rest at
 a table to rest at a shelf (with the strength limit), a bag in one hand.
-Bodies 55-105 kg and 1.55-1.95 m; steps 0.40-0.60 of a 1.75 m body's
-0.5 m scaled by the height; paces 0.55-1.0 m/s.  Every one is optimized
+Bodies 55-105 kg and 1.55-1.95 m; steps of 0.40-0.60 m for a 1.75 m body,
+scaled by the height; paces 0.55-1.0 m/s (the total time kept within what the
+pattern's duration bounds allow).  Every one is optimized
 from its generic initial guess and, when it converged, validated in MuJoCo:
 one row each (status, iterations, solve s, strategy, validation or the
-failed checks), then the count of each verdict per kind.
+failed checks; a scenario the loader refuses or a solve that raises is an
+``error`` row, and the campaign goes on), then the count of each verdict per
+kind.
 
 Run: ``python benchmarks/bench_campaign.py --seed 1 --count 24`` (about
 4 minutes on 2 cores).
@@ -50,10 +53,12 @@ def draw(rng: np.random.Generator, index: int) -> dict:
     steps = (stages - 1) // 2
     stride = round(float(rng.uniform(0.4, 0.6)) * steps * height / 1.75, 2)
     pace = float(rng.uniform(0.55, 1.0)) if kind.startswith("walk") else float(rng.uniform(0.6, 0.85))
+    bounds = {"DS": [0.08, 0.4], "SS": [0.3, 0.9]}
+    shortest, longest = (sum(bounds[s[1:]][i] for s in pattern) for i in (0, 1))
+    total = round(float(np.clip(stride / pace, 1.02 * shortest, 0.98 * longest)), 2)
     doc = {"name": f"r{index:02d}-{kind}", "body": {"model": "human13", "mass": mass, "height": height},
            "ground": {"slope": 0.0, "friction": 1.0}, "loads": [],
-           "stepping": {"pattern": pattern, "duration_bounds": {"DS": [0.08, 0.4], "SS": [0.3, 0.9]},
-                        "total_time": round(stride / pace, 2)},
+           "stepping": {"pattern": pattern, "duration_bounds": bounds, "total_time": total},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_toe", "at": "end", "x": stride}],
            "samples_per_stage": 10}
     weight = mass * 9.81
@@ -83,6 +88,15 @@ def draw(rng: np.random.Generator, index: int) -> dict:
     return doc
 
 
+def _verdict(row: dict) -> str:
+    """``pass``, ``replay fails``, ``converged (not validated)`` or the solve's status."""
+    if row["status"] != "converged":
+        return row["status"]
+    if row["validation"] == "-":
+        return "converged (not validated)"
+    return "pass" if row["validation"] == "pass" else "replay fails"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1)
@@ -101,14 +115,18 @@ def main() -> None:
             doc = draw(rng, i)
             path = work / f"{doc['name']}.yaml"
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
-            row = run_point(load_scenario(str(path)), not args.no_validate, work)
-            body = doc["body"]
+            body, kind = doc["body"], doc["name"].split("-", 1)[1]
+            try:
+                row = run_point(load_scenario(str(path)), not args.no_validate, work)
+            except Exception as exc:                # a refused scenario or a failing solve: a row, not the end
+                print(f"{doc['name']:<22} {body['mass']:>6.1f} {body['height']:>5.2f} {'error':>15}  "
+                      f"{type(exc).__name__}: {exc}", flush=True)
+                verdicts[kind]["error"] += 1
+                continue
             print(f"{doc['name']:<22} {body['mass']:>6.1f} {body['height']:>5.2f} {row['status']:>15} "
                   f"{row['iterations']:>5d} {row['solve_s']:>8.1f}  {row['strategy']:<28} {row['validation']}",
                   flush=True)
-            kind = doc["name"].split("-", 1)[1]
-            ok = row["status"] == "converged" and row["validation"] in ("pass", "-")
-            verdicts[kind]["pass" if ok else row["status"] if row["status"] != "converged" else "replay fails"] += 1
+            verdicts[kind][_verdict(row)] += 1
     print()
     for kind in sorted(verdicts):
         print(f"{kind:<18} " + ", ".join(f"{v} {k}" for k, v in sorted(verdicts[kind].items())))

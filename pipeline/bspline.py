@@ -225,7 +225,8 @@ def fit_control_points(B: np.ndarray, values: np.ndarray, tie_start: bool = Fals
                        tie_end: bool = False) -> np.ndarray:
     """Control points (n_ctrl, k) fitting ``values`` (samples, k) at the rows of the basis ``B`` (samples, n_ctrl)
     by least squares; ``tie_start`` (``tie_end``) makes the first (last) three one point, which on a clamped knot
-    vector is zero velocity and acceleration at that end exactly (``c_1 = c_0`` and ``c_2 = c_1``)."""
+    vector is zero velocity and acceleration at that end exactly (``c_1 = c_0`` and ``c_2 = c_1``).  Where the two
+    ends' three overlap (five control points or fewer), both ties make the points there one."""
     if not (tie_start or tie_end):
         return np.linalg.lstsq(B, values, rcond=None)[0]
     n = B.shape[1]
@@ -233,7 +234,7 @@ def fit_control_points(B: np.ndarray, values: np.ndarray, tie_start: bool = Fals
     if tie_start:
         group[:3] = 0
     if tie_end:
-        group[n - 3:] = n - 3
+        group[n - 3:] = group[n - 3]         # with six points or fewer the two ends share points: one group
     used, tied = np.unique(group, return_inverse=True)
     T = np.zeros((n, len(used)))
     T[np.arange(n), tied] = 1.0

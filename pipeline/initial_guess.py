@@ -17,10 +17,13 @@ Never a stored solution.  The template
    both arms, for hand targets) by two-link inverse kinematics, swings the
    arms against the legs otherwise;
 5. at an end whose task state is ``rest``, eases the template's clock in
-   the first (last) stage, ``tau = T_j f(t / T_j)`` with the quintic
+   the first stage, ``tau = T_1 f(t / T_1)``, or the last,
+   ``tau = T - T_S f((T - t) / T_S)``, with the quintic
    ``f(s) = 6 s^3 - 8 s^4 + 3 s^5`` (``f'`` and ``f''`` zero at the rest
    end, ``f(1) = 1``, ``f'(1) = 1``, ``f''(1) = 0``: the other stages keep
-   their timing), so that the guess stands still there as the task rows ask;
+   their timing; a single stage at rest at both ends gets both, in turn), so
+   that the guess stands still there as the task rows ask (the posture
+   reference keeps the template's own clock: the problem is the same);
 6. fits the spline control points to it by least squares, the three at a
    ``rest`` end tied (zero velocity and acceleration there).
 

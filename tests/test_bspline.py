@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from pipeline.bspline import WINDOW, basis_samples, clamped_knot_vector, locate, window_derivatives
+from pipeline.bspline import WINDOW, basis_samples, clamped_knot_vector, fit_control_points, locate, window_derivatives
 
 BREAKS = np.array([0.0, 0.13, 0.5, 0.62, 1.1, 1.4, 2.0])
 
@@ -120,3 +120,24 @@ def test_rejects_samples_in_empty_spans():
     knots, dknots = clamped_knot_vector(BREAKS)
     with pytest.raises(ValueError):
         basis_samples(knots, None, np.array([1]), np.array([0.5]))
+
+
+@pytest.mark.parametrize("intervals", [1, 2, 3, 6])
+@pytest.mark.parametrize("ties", [(True, False), (False, True), (True, True)])
+def test_a_tied_fit_is_at_rest_at_its_tied_ends(intervals, ties):
+    """``fit_control_points`` with the end control points tied: velocity and acceleration are zero at a tied end,
+    on 4 to 9 control points (with 4 or 5 both ends' three overlap); an untied end of the same fit moves (the
+    control)."""
+    breaks = np.linspace(0.0, 1.0, intervals + 1)
+    knots, _ = clamped_knot_vector(breaks)
+    n_ctrl = len(knots) - 4
+    t = np.linspace(0.0, 1.0, 40)
+    span, frac = locate(knots, t)
+    fit = basis_samples(knots, None, span, frac).dense(n_ctrl)
+    values = np.column_stack([np.sin(3 * t), t ** 2])               # moving at both ends
+    ctrl = fit_control_points(fit, values, tie_start=ties[0], tie_end=ties[1])
+    span, frac = locate(knots, np.array([0.0, 1.0]))
+    ends = basis_samples(knots, None, span, frac)
+    for at, tied in enumerate(ties):
+        moving = max(np.abs(ends.dense(n_ctrl, 1)[at] @ ctrl).max(), np.abs(ends.dense(n_ctrl, 2)[at] @ ctrl).max())
+        assert (moving < 1e-9) if tied else (moving > 0.1), (at, moving)

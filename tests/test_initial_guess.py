@@ -86,7 +86,7 @@ def test_two_links_reach_the_targets_with_the_middle_joint_on_the_asked_side():
 def test_the_guess_stands_still_at_a_rest_end(states):
     """At a ``rest`` end the guess's velocities and accelerations are zero (the three control points there
     are tied), so its task-state rows hold from the start; at a ``free`` end the fitted walk moves (the
-    control).  Before the tie, pickup-250's guess started with 584 rad/s^2 at the knees."""
+    control).  Before the tie, pickup-250's guess ended with 584 rad/s^2 at the left knee."""
     from dataclasses import replace
 
     from pipeline.predict import build_problem
@@ -104,7 +104,7 @@ def test_the_guess_stands_still_at_a_rest_end(states):
 
 def test_the_eased_clock_keeps_the_stage_times_and_starts_from_rest():
     """``Template.task_time`` at a rest end: tau(0) = 0 with tau' = tau'' = 0 (finite differences), tau' = 1 at
-    the end of the first stage and beyond it tau = t; increasing; the identity where both ends are free."""
+    the end of the first stage and beyond it tau = t; increasing; the identity where no end is at rest."""
     from dataclasses import replace
 
     scenario = replace(load_scenario("walk"), boundary_states=("rest", "rest"))

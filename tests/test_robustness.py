@@ -140,7 +140,7 @@ def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(
 def test_a_longer_heavier_pickup_from_rest_converges_and_validates(tmp_path):
     """pickup-250 with an 89.5 kg, 1.84 m body carrying 20.2 kg 2.49 m in 3.0 s, rest to rest (a scenario of
     the kind a user writes; found in a campaign of random ones): with a guess whose ends did not stand still
-    (the fitted walk moved at 340 rad/s^2 there) its kinematic phase stalled and every strategy ended
+    (the fitted walk accelerated at up to 757 rad/s^2 there) its kinematic phase stalled and every strategy ended
     infeasible; from the guess that stands still at a rest end it converges and validates."""
     from validate.compare import validate_plan
     from validate.mjcf import write_run

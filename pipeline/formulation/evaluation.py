@@ -176,7 +176,7 @@ class _SpanGroups:
 
     order: np.ndarray
     used: np.ndarray
-    at: tuple
+    at: tuple[np.ndarray, np.ndarray]
     width: int
     lower: np.ndarray
     where: np.ndarray
@@ -184,8 +184,8 @@ class _SpanGroups:
 
 def _span_groups(problem: Problem, rows: np.ndarray) -> _SpanGroups:
     """``_SpanGroups`` of ``rows`` (sample indices), computed once per problem and rows."""
-    memo = problem.__dict__.setdefault("_span_groups_memo", {})
-    key = rows.tobytes()
+    memo = problem.memo
+    key = ("span groups", rows.dtype.str, rows.tobytes())
     if key not in memo:
         pattern = problem.layout.hessian
         group = problem.samples.span[rows] - 3
@@ -194,19 +194,24 @@ def _span_groups(problem: Problem, rows: np.ndarray) -> _SpanGroups:
         used, start, count = np.unique(g, return_index=True, return_counts=True)
         slot = np.searchsorted(used, g)
         lower = pattern.lower[used]
-        memo[key] = _SpanGroups(order, used, (slot, np.arange(len(g)) - start[slot]), int(count.max()), lower,
-                                pattern.position[used][lower])
+        plan = _SpanGroups(order, used, (slot, np.arange(len(g)) - start[slot]), int(count.max()), lower,
+                           pattern.position[used][lower])
+        for a in (plan.order, plan.used, *plan.at, plan.lower, plan.where):
+            a.flags.writeable = False
+        memo[key] = plan
     return memo[key]
 
 
 def _coordinate_where(problem: Problem, k: int, width: int) -> np.ndarray:
     """Where ``Evaluation.coordinate_gauss_newton``'s values go in ``Layout.hessian`` (raveled (n, pairs)),
     computed once per problem."""
-    memo = problem.__dict__.setdefault("_coordinate_where_memo", {})
-    if (k, width) not in memo:
+    memo, key = problem.memo, ("coordinate where", k, width)
+    if key not in memo:
         pairs = _coordinate_pairs(k, width)
-        memo[k, width] = problem.layout.hessian.position[problem.samples.span - 3][:, pairs.row, pairs.col].ravel()
-    return memo[k, width]
+        where = problem.layout.hessian.position[problem.samples.span - 3][:, pairs.row, pairs.col].ravel()
+        where.flags.writeable = False
+        memo[key] = where
+    return memo[key]
 
 
 @functools.lru_cache(maxsize=8)

@@ -78,6 +78,12 @@ class Problem:
         self._bounds_cache: dict = {}
 
     @cached_property
+    def memo(self) -> dict:
+        """Index arrays derived from the problem's fixed structure, built on first use and kept (read-only):
+        ``Evaluation.gauss_newton``'s span groups per row set, ``coordinate_gauss_newton``'s scatter positions."""
+        return {}
+
+    @cached_property
     def strength(self) -> np.ndarray:
         """Maximal torque of each actuated joint [N m] (``Body.strength``; the body model must give them)."""
         return self.body.strength()
