@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from pipeline.scenario import load_scenario
+from pipeline.scenario import load_scenario, total_time_range
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_range import run_point  # noqa: E402  (the same optimize-and-validate step as the range map)
@@ -54,7 +54,7 @@ def draw(rng: np.random.Generator, index: int) -> dict:
     stride = round(float(rng.uniform(0.4, 0.6)) * steps * height / 1.75, 2)
     pace = float(rng.uniform(0.55, 1.0)) if kind.startswith("walk") else float(rng.uniform(0.6, 0.85))
     bounds = {"DS": [0.08, 0.4], "SS": [0.3, 0.9]}
-    shortest, longest = (sum(bounds[s[1:]][i] for s in pattern) for i in (0, 1))
+    shortest, longest = total_time_range(pattern, bounds)
     total = round(float(np.clip(stride / pace, 1.02 * shortest, 0.98 * longest)), 2)
     doc = {"name": f"r{index:02d}-{kind}", "body": {"model": "human13", "mass": mass, "height": height},
            "ground": {"slope": 0.0, "friction": 1.0}, "loads": [],

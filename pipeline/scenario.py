@@ -200,6 +200,13 @@ def parse_scenario(doc: object, source: str) -> Scenario:
                     optimizer=optimizer, formulation=formulation, validation=validation)
 
 
+def total_time_range(pattern, bounds) -> tuple[float, float]:
+    """The shortest and longest total time [s] that the stage duration bounds ``bounds`` (support kind ``DS`` /
+    ``SS`` -> (min, max) [s]) allow for the stage types ``pattern``."""
+    kinds = [s[1:] for s in pattern]
+    return sum(bounds[k][0] for k in kinds), sum(bounds[k][1] for k in kinds)
+
+
 def periodic(pattern) -> bool:
     """Whether a pattern can be one period of a gait: its last stage is its first or that stage's mirror."""
     return len(pattern) > 1 and pattern[-1] in (pattern[0], MIRROR_STAGE[pattern[0]])
@@ -313,9 +320,7 @@ def _parse_stepping(r: Reader, doc: object):
         bounds[kind] = (lo, hi)
     total = r.optional_number(d.get("total_time"), "stepping.total_time", low=0.0, low_open=True)
     if total is not None:
-        kinds = [s[1:] for s in pattern]
-        lo = sum(bounds[k][0] for k in kinds)
-        hi = sum(bounds[k][1] for k in kinds)
+        lo, hi = total_time_range(pattern, bounds)
         if not lo <= total <= hi:
             raise r.fail("stepping.total_time", f"the duration bounds allow a total time in "
                          f"[{lo:g}, {hi:g}] s for this pattern, got {total:g}")
