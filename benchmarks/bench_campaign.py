@@ -15,6 +15,9 @@ failed checks; a scenario the loader refuses or a solve that raises is an
 ``error`` row, and the campaign goes on), then the count of each verdict per
 kind.
 
+``--only walk-rest,pickup`` draws those kinds alone; ``--standing-ends``
+starts and ends the tasks at rest on standing stages (``LST``).
+
 Run: ``python benchmarks/bench_campaign.py --seed 1 --count 24`` (about
 4 minutes on 2 cores).
 """
@@ -41,9 +44,10 @@ TYPES = ("LDS", "LSS", "RDS", "RSS")
 MIRROR = {"LDS": "RDS", "LSS": "RSS", "RDS": "LDS", "RSS": "LSS"}
 
 
-def draw(rng: np.random.Generator, index: int) -> dict:
-    """One random scenario document (the YAML schema of ``models/scenarios``)."""
-    kind = str(rng.choice(KINDS))
+def draw(rng: np.random.Generator, index: int, kinds=KINDS, standing: bool = False) -> dict:
+    """One random scenario document (the YAML schema of ``models/scenarios``) of one of ``kinds``; with
+    ``standing``, a task at rest (``walk-rest``, ``pickup``) starts and ends on standing stages (``LST``)."""
+    kind = str(rng.choice(kinds))
     mass = round(float(rng.uniform(55.0, 105.0)), 1)
     height = round(float(rng.uniform(1.55, 1.95)), 2)
     stages = {"walk-5": 5, "walk-17": 17}.get(kind, 9)
@@ -54,6 +58,9 @@ def draw(rng: np.random.Generator, index: int) -> dict:
     stride = round(float(rng.uniform(0.4, 0.6)) * steps * height / 1.75, 2)
     pace = float(rng.uniform(0.55, 1.0)) if kind.startswith("walk") else float(rng.uniform(0.6, 0.85))
     bounds = {"DS": [0.08, 0.4], "SS": [0.3, 0.9]}
+    if standing and kind in ("walk-rest", "pickup"):
+        pattern = ["LST"] + pattern[1:-1] + ["LST"]                 # ... RSS, LST: the last step lands flat
+        bounds["ST"] = [0.1, 1.5]
     shortest, longest = total_time_range(pattern, bounds)
     total = round(float(np.clip(stride / pace, 1.02 * shortest, 0.98 * longest)), 2)
     doc = {"name": f"r{index:02d}-{kind}", "body": {"model": "human13", "mass": mass, "height": height},
@@ -103,7 +110,13 @@ def main() -> None:
     parser.add_argument("--count", type=int, default=24)
     parser.add_argument("--keep", type=Path, help="keep the scenario files and run directories here")
     parser.add_argument("--no-validate", action="store_true", help="optimize only")
+    parser.add_argument("--only", help=f"comma-separated kinds to draw from ({', '.join(KINDS)}) [all]")
+    parser.add_argument("--standing-ends", action="store_true",
+                        help="tasks at rest start and end on standing stages (LST ... RSS, LST)")
     args = parser.parse_args()
+    kinds = KINDS if not args.only else tuple(args.only.split(","))
+    if not set(kinds) <= set(KINDS):
+        parser.error(f"--only: expected kinds among {', '.join(KINDS)}, got {args.only}")
     rng = np.random.default_rng(args.seed)
     verdicts: dict = collections.defaultdict(collections.Counter)
     with tempfile.TemporaryDirectory() as tmp:
@@ -112,7 +125,7 @@ def main() -> None:
         print(f"{'scenario':<22} {'kg':>6} {'m':>5} {'status':>15} {'iter':>5} {'solve s':>8}  {'strategy':<28} "
               f"validation")
         for i in range(args.count):
-            doc = draw(rng, i)
+            doc = draw(rng, i, kinds, args.standing_ends)
             path = work / f"{doc['name']}.yaml"
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
             body, kind = doc["body"], doc["name"].split("-", 1)[1]

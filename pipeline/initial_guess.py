@@ -6,7 +6,10 @@ Never a stored solution.  The template
    common step length and origin fitted by least squares to the boundary
    targets (a weak prior on the step length keeps it well posed);
 2. rolls each stance foot heel-to-toe (toe up at heel strike, flat, heel up
-   at push-off) and moves swing feet on smooth arcs;
+   at push-off) and moves swing feet on smooth arcs; a foot that lifts off
+   from flat (a standing stage's rear foot) or lands flat (into a standing
+   stage) does so flat, and a toe-only stage between two flat ones (the rear
+   foot of ``LDS`` between ``RSS`` and ``LST``) raises the heel and lowers it;
 3. inclines the whole body (pelvis ahead of the feet, trunk leaning by the
    same angle) until the static ZMP, with the applied loads and the slope,
    lies mid-support on average, then moves the centre of mass so that the
@@ -42,7 +45,7 @@ from pipeline.body import Body
 from pipeline.bspline import basis_samples, fit_control_points
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
-from pipeline.limbs import Geometry, rot, rotated, smoothsteps, two_links
+from pipeline.limbs import Geometry, foot_motion, rot, two_links
 from pipeline.scenario import Scenario
 from pipeline.stepping import FOOT_OF, footsteps, stages
 from pipeline.zmp import ZMPModel
@@ -53,7 +56,7 @@ PUSHOFF_FOOT_ANGLE = -0.35     # heel up at toe-off [rad]
 SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path [m]
 LEG_REACH = 0.99               # fraction of the leg length a stance leg is stretched to
 NOMINAL_STEP = 0.30            # step length prior [fraction of body height]
-NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45}    # s, scaled to a fixed total time
+NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45, "ST": 0.5}    # s, scaled to a fixed total time
 ARM_SWING = 0.3                # arm swing against the thigh [rad/rad]
 ELBOW_FLEXION = 0.3            # rad
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
@@ -132,28 +135,15 @@ class Template:
         ankle, phi = np.empty((len(t), 2)), np.empty(len(t))
         for stage in np.unique(j):
             m = j == stage
-            kind, *plan = self._foot_plan(side, int(stage))
-            if kind == "flat":
-                ankle[m], phi[m] = plan[0], 0.0
-            elif kind == "heel":
-                phi[m] = LANDING_FOOT_ANGLE * (1.0 - smoothsteps(u[m]))
-                ankle[m] = plan[0] - rotated(phi[m], self.geo.heel)
-            elif kind == "toe":
-                phi[m] = PUSHOFF_FOOT_ANGLE * smoothsteps(u[m])
-                ankle[m] = plan[0] - rotated(phi[m], self.geo.toe)
-            else:
-                lift, land, t_lift, t_land = plan
-                v = (t[m] - t_lift) / (t_land - t_lift)
-                sm = smoothsteps(v)
-                ankle[m] = lift + sm[:, None] * (land - lift)
-                ankle[m, 1] += SWING_CLEARANCE * 16 * v ** 2 * (1 - v) ** 2
-                phi[m] = PUSHOFF_FOOT_ANGLE + sm * (LANDING_FOOT_ANGLE - PUSHOFF_FOOT_ANGLE)
+            ankle[m], phi[m] = foot_motion(self._foot_plan(side, int(stage)), t[m], u[m], self.geo,
+                                           LANDING_FOOT_ANGLE, PUSHOFF_FOOT_ANGLE, SWING_CLEARANCE)
         return ankle, phi
 
     def _foot_plan(self, side: str, j: int) -> tuple:
         """What foot ``side`` does in stage ``j``, with the constants of ``feet``: ``("flat", ankle)``,
-        ``("heel", heel point)``, ``("toe", toe point)`` (rolling about it) or ``("swing", lift ankle,
-        land ankle, lift time, land time)`` (cached per stage and foot placement)."""
+        ``("heel", heel point)``, ``("toe", toe point)`` (rolling about it), ``("rock", toe point)`` (heel
+        up and down again) or ``("swing", lift ankle, land ankle, lift time, land time, lift angle, land
+        angle)`` (cached per stage and foot placement)."""
         key = (side, j, self.origin, self.step)
         if key in self._plan_cache:
             return self._plan_cache[key]
@@ -167,7 +157,9 @@ class Template:
             elif down == {"H"}:
                 plan = ("heel", np.array([heel_x, 0.0]))
             else:
-                plan = ("toe", np.array([heel_x + self.foot_len, 0.0]))
+                # the heel comes down again in the placement's next stage: raise it and lower it
+                back = j < here[0].last and self._flat(side, j + 1)
+                plan = ("rock" if back else "toe", np.array([heel_x + self.foot_len, 0.0]))
         else:
             before = [s for s in mine if s.last < j]
             after = [s for s in mine if s.first > j]
@@ -175,12 +167,18 @@ class Template:
             order_after = after[0].order if after else before[-1].order + 2
             t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
             t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
+            lift_angle = 0.0 if before and self._flat(side, before[-1].last) else PUSHOFF_FOOT_ANGLE
+            land_angle = 0.0 if after and self._flat(side, after[0].first) else LANDING_FOOT_ANGLE
             lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])
-                    - rot(PUSHOFF_FOOT_ANGLE) @ self.geo.toe)
-            land = np.array([self._heel(order_after), 0.0]) - rot(LANDING_FOOT_ANGLE) @ self.geo.heel
-            plan = ("swing", lift, land, t_lift, t_land)
+                    - rot(lift_angle) @ self.geo.toe)
+            land = np.array([self._heel(order_after), 0.0]) - rot(land_angle) @ self.geo.heel
+            plan = ("swing", lift, land, t_lift, t_land, lift_angle, land_angle)
         self._plan_cache[key] = plan
         return plan
+
+    def _flat(self, side: str, j: int) -> bool:
+        """Whether both points of foot ``side`` are on the ground in stage ``j``."""
+        return {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side} == {"H", "T"}
 
     def foot_point(self, point: str, t: float) -> np.ndarray:
         """Position of a foot point (``l_heel`` etc.) at time t [m]."""
@@ -382,16 +380,20 @@ class Template:
         self._path = self._lipm_path()
 
     def _zmp_reference(self, t: np.ndarray) -> np.ndarray:
-        """Piecewise-linear ZMP reference [m]: mid-support at the ends, the shared point at stage changes."""
+        """Piecewise-linear ZMP reference [m]: mid-support at the ends, at stage changes the middle of where the
+        two supports overlap (the one point they share, in the paper's pattern)."""
         feet = self.body.foot_points
         knots = [self.support_centre(0.0)]
         for j in range(len(self.stages) - 1):
-            shared = set(self.stages[j].contact) & set(self.stages[j + 1].contact)
             t_j = self.times[j + 1]
+            a, b = self.stages[j], self.stages[j + 1]
+            shared = set(a.contact) & set(b.contact)
             if len(shared) == 1:
                 knots.append(self.foot_point(feet[shared.pop()], t_j)[0])
-            else:
-                knots.append(self.support_centre(t_j))
+                continue
+            lo = max(self.foot_point(feet[a.trailing], t_j)[0], self.foot_point(feet[b.trailing], t_j)[0])
+            hi = min(self.foot_point(feet[a.leading], t_j)[0], self.foot_point(feet[b.leading], t_j)[0])
+            knots.append(0.5 * (lo + hi))
         knots.append(self.support_centre(self.times[-1]))
         return np.interp(t, self.times, knots)
 

@@ -1,4 +1,5 @@
-"""The template's limb geometry: limb lengths, rotations and two-link inverse kinematics (vectorized).
+"""The template's limb geometry: limb lengths, rotations, two-link inverse kinematics and the motion of a
+foot over a stage (vectorized).
 
 Used by ``pipeline.initial_guess`` to pose the legs and arms of the gait
 template; angles are absolute, from the downward vertical, CCW [rad].
@@ -66,3 +67,30 @@ class Geometry:
             return float(np.linalg.norm(body.local_point(point)))
         return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
                    body.local_point("r_heel"), body.local_point("r_toe"), length("shoulder"))
+
+
+def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landing: float, pushoff: float,
+                clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ankle positions (n, 2) [m] and foot angles (n,) [rad] of a foot that follows ``plan`` over a stage, at
+    the times ``t`` [s] (n,), ``u`` their fractions of the stage (0..1).
+
+    ``plan`` is ``("flat", ankle)``; ``("heel", heel point)``: rolling about the heel from ``landing`` to flat;
+    ``("toe", toe point)``: rolling about the toe from flat to ``pushoff``; ``("rock", toe point)``: the heel
+    raised to ``pushoff`` and lowered again; or ``("swing", lift ankle, land ankle, lift time, land time, lift
+    angle, land angle)``: a smooth arc between them, ``clearance`` [m] above the straight path at mid-swing.
+    """
+    kind, *rest = plan
+    if kind == "flat":
+        return np.broadcast_to(rest[0], (len(t), 2)).copy(), np.zeros(len(t))
+    if kind == "heel":
+        phi = landing * (1.0 - smoothsteps(u))
+        return rest[0] - rotated(phi, geo.heel), phi
+    if kind in ("toe", "rock"):
+        phi = pushoff * (smoothsteps(u) if kind == "toe" else 16.0 * u ** 2 * (1.0 - u) ** 2)
+        return rest[0] - rotated(phi, geo.toe), phi
+    lift, land, t_lift, t_land, lift_angle, land_angle = rest
+    v = (t - t_lift) / (t_land - t_lift)
+    sm = smoothsteps(v)
+    ankle = lift + sm[:, None] * (land - lift)
+    ankle[:, 1] += clearance * 16 * v ** 2 * (1 - v) ** 2
+    return ankle, lift_angle + sm * (land_angle - lift_angle)

@@ -11,7 +11,11 @@ them, so that everyone computes the same ones:
 - swing knee peak: the largest flexion of the swinging leg over its
   pre-swing double support and its swing (the smallest such peak over the
   steps is reported: the stiffest step); stance minimum: the smallest flexion
-  of the stance leg during single support (the largest over the steps);
+  of the stance leg during single support (the largest over the steps); both
+  over the steps of steady gait, without those out of or into a standing
+  stage (``LST``/``RST``: initiation and termination);
+- cadence and double-support fraction over the walking time (without the
+  standing stages);
 - torques per kg: the largest |tau| of each joint kind over the motion (both
   sides) divided by body mass;
 - steadiness: pelvis x velocity at the start and at the end, and its peak
@@ -95,14 +99,18 @@ def realism(motion, kin, zmp_model) -> dict:
     out["speed_change"] = _figure("speed_change", pxd[-1] - pxd[0])
     out["speed_peak_ratio"] = _figure("speed_peak_ratio", np.max(np.abs(pxd)) / max(abs(mean), 1e-9))
     singles = [j for j, st in enumerate(sts) if st.support == "SS"]
-    out["cadence"] = _figure("cadence", 60.0 * len(singles) / motion.total_time)
-    out["double_support_fraction"] = _figure(
+    walking = sum(d for d, st in zip(motion.durations, sts, strict=True) if st.support != "ST")
+    out["cadence"] = _figure("cadence", 60.0 * len(singles) / max(walking, 1e-9))   # steps per walking minute
+    out["double_support_fraction"] = _figure(                 # of the walking time: standing stages are not gait
         "double_support_fraction", sum(d for d, st in zip(motion.durations, sts, strict=True) if st.support == "DS")
-        / motion.total_time)
+        / max(walking, 1e-9))
 
     knee = {s: -deg(q[:, ix(f"{s}_knee")]) for s in "rl"}          # flexion positive
     swing_peaks, stance_mins = [], []
-    for j in singles:
+    # the norms are of steady gait: a step out of or into a standing stage (gait initiation, termination: a
+    # half step that brings the feet together) is not one, unless the motion has no other
+    gait = [j for j in singles if all(sts[k].support != "ST" for k in (j - 1, j + 1) if 0 <= k < len(sts))]
+    for j in gait or singles:
         stance = {FOOT_OF[p] for p in sts[j].contact}
         (swing,) = {"r", "l"} - stance
         (side,) = stance

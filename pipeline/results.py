@@ -212,7 +212,9 @@ def binding_limits(problem, x: np.ndarray) -> list[str]:
     _, durations = problem.layout.split(x)
     bounds = problem.scenario.duration_bounds
     for kind, side, index in (("SS", "shortest", 0), ("SS", "longest", 1), ("DS", "shortest", 0),
-                              ("DS", "longest", 1)):
+                              ("DS", "longest", 1), ("ST", "shortest", 0), ("ST", "longest", 1)):
+        if kind not in bounds:
+            continue
         limit = bounds[kind][index]
         at = [j for j, st in enumerate(problem.stages) if st.support == kind and abs(durations[j] - limit) < 1e-3]
         if at:

@@ -52,13 +52,19 @@ from pipeline.errors import InputError
 from pipeline.schema import Reader, describe, printable, read_yaml
 from pipeline.zmp import AppliedLoad, carried_objects
 
-#: Stage types of the stepping pattern (SPEC section 5) and the one that follows each.
-STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS")
-NEXT_STAGE = {"LDS": "LSS", "LSS": "RDS", "RDS": "RSS", "RSS": "LDS"}
+#: Stage types of the stepping pattern (SPEC section 5; ``LST``/``RST`` stand on both flat feet,
+#: ``pipeline.stepping``) and the ones that may follow each, in the order a walk lifts and lands its feet
+#: (a swing foot lands ahead; standing, the rear foot lifts first).
+STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS", "LST", "RST")
+NEXT_STAGE = {"LDS": ("LSS", "LST"), "LSS": ("RDS", "RST"), "RDS": ("RSS", "RST"), "RSS": ("LDS", "LST"),
+              "LST": ("LSS",), "RST": ("RSS",)}
+STANDING_STAGES = ("LST", "RST")
+#: Support kinds (``Stage.support``) and their default duration bounds [s].
+DURATION_DEFAULTS = {"DS": (0.05, 0.4), "SS": (0.3, 0.9), "ST": (0.1, 1.5)}
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
 #: Task states at the ends of a motion (``boundary_states``) and the mirror of each stage.
 BOUNDARY_STATES = ("free", "rest", "steady")
-MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS"}
+MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS", "LST": "RST", "RST": "LST"}
 #: Checks of ``gaitzmp validate`` and their default thresholds (models/validation.yaml, data shared with
 #: validate/compare.py); a scenario's ``validation`` section overrides them.
 VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
@@ -202,7 +208,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
 
 def total_time_range(pattern, bounds) -> tuple[float, float]:
     """The shortest and longest total time [s] that the stage duration bounds ``bounds`` (support kind ``DS`` /
-    ``SS`` -> (min, max) [s]) allow for the stage types ``pattern``."""
+    ``SS`` / ``ST`` -> (min, max) [s]) allow for the stage types ``pattern``."""
     kinds = [s[1:] for s in pattern]
     return sum(bounds[k][0] for k in kinds), sum(bounds[k][1] for k in kinds)
 
@@ -213,8 +219,12 @@ def periodic(pattern) -> bool:
 
 
 def _parse_states(r: Reader, doc: object, pattern) -> tuple[str, str]:
-    """``boundary_states`` resolved: absent = steady where the pattern allows it, else free."""
+    """``boundary_states`` resolved: absent = rest at an end that is a standing stage (``LST``/``RST``: a
+    person stands still there), else steady where the pattern allows it, else free."""
     if doc is None:
+        standing = [pattern[k] in STANDING_STAGES for k in (0, -1)]
+        if any(standing):
+            return tuple("rest" if s else "free" for s in standing)
         return ("steady", "steady") if periodic(pattern) else ("free", "free")
     d = r.mapping(doc, "boundary_states", {"start", "end"}, {"start", "end"})
     start, end = (r.string(d[k], f"boundary_states.{k}", list(BOUNDARY_STATES)) for k in ("start", "end"))
@@ -304,13 +314,13 @@ def _parse_stepping(r: Reader, doc: object):
     items = r.sequence(d["pattern"], "stepping.pattern", min_length=1)
     pattern = tuple(r.string(s, f"stepping.pattern[{i}]", list(STAGE_TYPES)) for i, s in enumerate(items))
     for i in range(1, len(pattern)):
-        if pattern[i] != NEXT_STAGE[pattern[i - 1]]:
+        if pattern[i] not in NEXT_STAGE[pattern[i - 1]]:
             raise r.fail(f"stepping.pattern[{i}]", f"after {pattern[i - 1]} expected "
-                         f"{NEXT_STAGE[pattern[i - 1]]} (each stage lifts or lands one foot point), "
-                         f"got {pattern[i]}")
-    bd = r.mapping(d.get("duration_bounds", {}), "stepping.duration_bounds", {"DS", "SS"})
+                         f"{' or '.join(NEXT_STAGE[pattern[i - 1]])} (the order in which a walk lifts and lands "
+                         f"its feet), got {pattern[i]}")
+    bd = r.mapping(d.get("duration_bounds", {}), "stepping.duration_bounds", set(DURATION_DEFAULTS))
     bounds = {}
-    for kind, default in (("DS", (0.05, 0.4)), ("SS", (0.3, 0.9))):
+    for kind, default in DURATION_DEFAULTS.items():
         f = f"stepping.duration_bounds.{kind}"
         pair = r.sequence(bd.get(kind, list(default)), f, length=2)
         lo = r.number(pair[0], f"{f}[0]", 0.0, 10.0, low_open=True)

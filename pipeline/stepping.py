@@ -3,6 +3,14 @@
 A stage type names the foot points on the ground; its trailing and leading
 points bound the base of support ``xi_m = x(eta_T) <= x_ZMP <= xi_M = x(eta_L)``.
 The pattern (a sequence of stage types) is scenario data.
+
+Beside the paper's four types (``LDS``, ``LSS``, ``RDS``, ``RSS``) there are two
+standing stages, ``LST`` and ``RST``: both feet flat on the ground, the left
+(right) one ahead, the base of support from the rear heel to the front toe.
+A person stands so before the first step and after the last: a pattern may
+start with one (the rear foot then lifts off flat, ``LST -> LSS``) and end
+with one (``RSS -> LST``: the swing foot lands flat; ``LDS -> LST``: the
+leading foot's toe and the trailing foot's heel come down), or pause on one.
 """
 
 from __future__ import annotations
@@ -16,6 +24,8 @@ STAGES = {
     "LSS": (("LH", "LT"), "LH", "LT"),
     "RDS": (("LT", "RH"), "LT", "RH"),
     "RSS": (("RH", "RT"), "RH", "RT"),
+    "LST": (("LH", "LT", "RH", "RT"), "RH", "LT"),
+    "RST": (("LH", "LT", "RH", "RT"), "LH", "RT"),
 }
 FOOT_POINTS = ("LH", "LT", "RH", "RT")
 FOOT_OF = {"LH": "l", "LT": "l", "RH": "r", "RT": "r"}
@@ -30,7 +40,7 @@ class Stage:
     index : int
         Position in the pattern.
     kind : str
-        ``LDS``, ``LSS``, ``RDS`` or ``RSS``.
+        ``LDS``, ``LSS``, ``RDS``, ``RSS``, ``LST`` or ``RST``.
     contact : tuple of str
         Foot points on the ground (``Psi_C``, Eq. 11).
     free : tuple of str
@@ -54,7 +64,7 @@ class Stage:
 
     @property
     def support(self) -> str:
-        """``"DS"`` (double support) or ``"SS"`` (single support)."""
+        """``"DS"`` (double support), ``"SS"`` (single support) or ``"ST"`` (standing on both flat feet)."""
         return self.kind[1:]
 
 

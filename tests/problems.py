@@ -9,9 +9,11 @@ import numpy as np
 
 
 @functools.lru_cache(maxsize=4)
-def small_problem(form: str = "per-sample"):
+def small_problem(form: str = "per-sample", standing: bool = False):
     """A 7-stage problem with a load, a carried object and a slope, so that every term is non-trivial; its
     pattern ends in the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
+    ``standing``: the pattern starts and ends on standing stages (``LST ... RST``), so its ends are at rest
+    and the ZMP support rows at those changes are inequalities.
 
     Its 2.6 s keep the random points near the initial guess away from a vanishing normal reaction,
     where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
@@ -23,7 +25,8 @@ def small_problem(form: str = "per-sample"):
     doc = {"name": "small", "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
                      {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2}],
-           "stepping": {"pattern": ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"], "total_time": 2.6},
+           "stepping": {"pattern": STANDING if standing else ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"],
+                        "total_time": 2.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
            "samples_per_stage": 4,
@@ -34,9 +37,13 @@ def small_problem(form: str = "per-sample"):
     return problem, x0
 
 
-def formulation_case(term_name: str, form: str = "per-sample"):
+#: The standing problem's pattern: off a standing stage, three steps, onto one.
+STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]
+
+
+def formulation_case(term_name: str, form: str = "per-sample", standing: bool = False):
     def build(rng, body, kin):
-        problem, x0 = small_problem(form)
+        problem, x0 = small_problem(form, standing)
         problem._cache = None
         x = x0 + rng.normal(0.0, 0.01, x0.shape)
         lay = problem.layout
@@ -58,10 +65,13 @@ def formulation_case(term_name: str, form: str = "per-sample"):
 
 
 def formulation_cases() -> dict:
-    """A derivative case per registered term (pipeline.formulation.REGISTRY), its integral form, and the cost."""
+    """A derivative case per registered term (pipeline.formulation.REGISTRY), its integral form, the term on
+    the standing problem (``small_problem(standing=True)``), and the cost."""
     from pipeline.formulation import terms
 
     cases = {f"formulation.{cls.name}": formulation_case(cls.name) for cls in terms("cost") + terms("constraint")}
     cases |= {f"formulation.{cls.name}_integral": formulation_case(f"{cls.name}_integral", "integral")
               for cls in terms("constraint") if cls.sampled}
+    cases |= {f"formulation.standing.{cls.name}": formulation_case(cls.name, standing=True)
+              for cls in terms("cost") + terms("constraint")}
     return cases | {"formulation.cost": formulation_case("cost")}

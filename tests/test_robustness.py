@@ -119,19 +119,37 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
 
 
 def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(tmp_path):
-    """pickup-250 with a 1.95 m, 80 kg body: the direct solve stalls (the generic guess exceeds the strength at
+    """pickup-250 with a 1.95 m, 80 kg body, on the paper's stages at its ends (``LDS ... LDS``, pickup-250's
+    pattern before its standing stages): the direct solve stalls (the generic guess exceeds the strength at
     many instants and the limit is on), so does the load continuation's unloaded step; solved without the limit
-    first, then with it from there, it converges within strength and validates."""
+    first, then with it from there, it converges within strength and validates.  (With pickup-250's standing
+    ends the same body converges directly: ``test_a_tall_bodys_standing_pickup_converges_directly``.)"""
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
 
-    scenario = replace(load_scenario("pickup-250"), name="pickup-250-tall", mass=80.0, height=1.95)
+    base = load_scenario("pickup-250")
+    scenario = replace(base, name="pickup-250-tall", mass=80.0, height=1.95,
+                       pattern=("LDS",) + base.pattern[1:-1] + ("LDS",))
     pred = predict(scenario)
     assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
     assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
     assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: kinematic", "strength limit off: full",
                                                      "strength limit on"]
+    write_run(pred, tmp_path / "run")
+    validation = validate_plan(load_plan(tmp_path / "run"))
+    assert validation.passed, validation.failed()
+
+
+def test_a_tall_bodys_standing_pickup_converges_directly(tmp_path):
+    """pickup-250 itself (standing stages at its ends) with the 1.95 m body of the test above: measured, 33 + 46
+    iterations, no continuation; it validates."""
+    from validate.compare import validate_plan
+    from validate.mjcf import write_run
+    from validate.plan import load_plan
+
+    pred = predict(replace(load_scenario("pickup-250"), name="pickup-250-tall", mass=80.0, height=1.95))
+    assert pred.result.converged and pred.strategy["name"] == "direct", pred.result.message
     write_run(pred, tmp_path / "run")
     validation = validate_plan(load_plan(tmp_path / "run"))
     assert validation.passed, validation.failed()

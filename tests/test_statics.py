@@ -234,7 +234,7 @@ def test_the_load_continuation_bisects_towards_a_factor_that_failed(monkeypatch,
 
 
 def test_the_binding_limits_name_the_strength_limit_and_its_joints():
-    """pickup-250 (strength_limit 1.0) at its generic guess, whose torques exceed the strength at some
+    """pickup-250 (strength_limit 0.99) at its generic guess, whose torques exceed the strength at some
     instants: ``binding_limits`` names the strength limit and the joints; control: the same scenario
     without the limit says nothing of strength."""
     from dataclasses import replace
@@ -245,6 +245,7 @@ def test_the_binding_limits_name_the_strength_limit_and_its_joints():
     scenario = load_scenario("pickup-250")
     problem, x0, _ = build_problem(scenario)
     notes = [n for n in binding_limits(problem, x0) if "strength limit" in n]
-    assert len(notes) == 1 and "(1 of strength;" in notes[0] and "ankle" in notes[0], notes
+    limit = scenario.formulation["strength_limit"]
+    assert len(notes) == 1 and f"({limit:g} of strength;" in notes[0] and "ankle" in notes[0], notes
     free, x1, _ = build_problem(replace(scenario, formulation={**scenario.formulation, "strength_limit": 0.0}))
     assert not any("strength" in n for n in binding_limits(free, x1))

@@ -9,9 +9,12 @@ body: {model: human13, mass: 80.0, height: 1.75}
 ground: {slope: 0.0, friction: 1.0}
 loads:
   - {name: box, points: [r_hand, l_hand], mass: 25.5, clear_of_trunk: 0.25}   # kg, m
+# Standing on both flat feet at the table (LST, the left foot ahead) and at the shelf, where the last
+# step lands flat: ending on a heel-and-toe double support instead, the plan ended in a split-stance
+# crouch (trailing knee 66 deg, pelvis 12.5 cm low; README, Human motion).
 stepping:
-  pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
-  duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9]}
+  pattern: [LST, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LST]
+  duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9], ST: [0.1, 1.5]}
   total_time: 2.6
 boundary:
   - {point: r_hand, at: start, x: 0.4, y: 0.8}
@@ -23,4 +26,6 @@ samples_per_stage: 10
 optimizer: {backend: ipopt, max_iterations: 500, tolerance: 1.0e-6}
 # Within the body's strength at every instant: with the box's inertia the plan otherwise used 1.02 x the
 # ankle's strength in mid-walk and 1.11 x the shoulder's at the delivery, at arm's length (README, Human motion).
-formulation: {strength_limit: 1.0}
+# The limit holds at the samples; 1 % below strength keeps the instants between them within it too (at 1.0
+# the hip reached 1.001 x its strength between two samples).
+formulation: {strength_limit: 0.99}

@@ -62,13 +62,21 @@ class ZMPSupport(Term):
     scale, tolerance, sampled = 0.01, 1e-4, True
 
     def _mask(self):
-        """Rows kept of ``[lower side (n), upper side (n)]``, and which kept rows are equalities."""
+        """Rows kept of ``[lower side (n), upper side (n)]``, and which kept rows are equalities.
+
+        Only a stage change whose two supports share a single point (the previous stage's leading point is the
+        next one's trailing point) is one equality row; at a change into or out of a standing stage
+        (``LST``/``RST``) the two supports overlap over a stretch (``LDS -> LST``: from the trailing toe to the
+        leading heel) and the four rows stay inequalities."""
         pr = self.problem
         s = pr.samples
         n = len(s)
-        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1)
+        sts = pr.stages
+        shared = np.array([sts[j].leading == sts[j + 1].trailing for j in range(len(sts) - 1)] + [False])
+        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1) & shared[s.stage]
         keep = np.concatenate([np.ones(n, bool), ~last])
-        equal = np.concatenate([s.repeat, np.zeros(n, bool)])[keep]
+        pinned = s.repeat & shared[np.maximum(s.stage - 1, 0)]
+        equal = np.concatenate([pinned, np.zeros(n, bool)])[keep]
         return keep, equal
 
     def rows(self):

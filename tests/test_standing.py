@@ -1,0 +1,143 @@
+"""Standing stages (``LST``/``RST``: both feet flat, the left / right one ahead): the pattern's grammar, the
+ZMP support rows at their changes, the template's feet, and what they do to a plan that starts and ends at
+rest."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from pipeline.errors import InputError
+from pipeline.formulation.support import ZMPSupport
+from pipeline.initial_guess import PUSHOFF_FOOT_ANGLE, Template, initial_durations
+from pipeline.predict import build_problem
+from pipeline.scenario import parse_scenario, scenario_path, total_time_range
+from pipeline.stepping import stages
+
+WALK = yaml.safe_load(scenario_path("walk").read_text())
+STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS", "RSS", "LST"]
+SETTLING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS", "RSS", "LDS", "LST"]
+
+
+def _walk(pattern, **stepping):
+    doc = {**WALK, "stepping": {**WALK["stepping"], "pattern": pattern, **stepping}}
+    doc.pop("boundary_states", None)
+    return parse_scenario(doc, "t.yaml")
+
+
+def test_standing_stages_stand_on_both_flat_feet_from_the_rear_heel_to_the_front_toe():
+    left, right = stages(["LST", "LSS"])[0], stages(["RST", "RSS"])[0]
+    for st, rear, front in ((left, "RH", "LT"), (right, "LH", "RT")):
+        assert set(st.contact) == {"LH", "LT", "RH", "RT"} and st.free == ()
+        assert (st.trailing, st.leading) == (rear, front) and st.support == "ST"
+        assert set(st.no_slip) == {"LH", "RH"}          # the toes' x velocities follow with both heights zero
+
+
+@pytest.mark.parametrize("pattern", [STANDING, SETTLING, ["RST", "RSS", "LDS", "LSS", "RST"],
+                                     ["LDS", "LSS", "RDS", "RST", "RSS", "LDS"]])
+def test_walks_may_start_end_and_pause_standing(pattern):
+    assert _walk(pattern, total_time=None).pattern == tuple(pattern)
+
+
+@pytest.mark.parametrize("pattern,at,expected", [
+    (["LST", "RDS"], 1, "after LST expected LSS"),            # both feet would leave the ground's flat
+    (["LDS", "RST"], 1, "expected LSS or LST"),               # the foot ahead is the left one
+    (["LST", "LST"], 1, "expected LSS"),
+])
+def test_a_standing_stage_out_of_order_is_a_one_line_error(pattern, at, expected):
+    with pytest.raises(InputError, match=expected) as err:
+        _walk(pattern, total_time=None)
+    assert f"stepping.pattern[{at}]" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_standing_stages_have_their_own_duration_bounds():
+    sc = _walk(STANDING, total_time=None, duration_bounds={"DS": [0.1, 0.3], "SS": [0.4, 0.6], "ST": [0.2, 1.0]})
+    assert sc.duration_bounds["ST"] == (0.2, 1.0)
+    lo, hi = total_time_range(sc.pattern, sc.duration_bounds)
+    assert (lo, hi) == pytest.approx((2 * 0.2 + 3 * 0.1 + 4 * 0.4, 2 * 1.0 + 3 * 0.3 + 4 * 0.6))
+    with pytest.raises(InputError, match="stepping.duration_bounds.ST"):
+        _walk(STANDING, total_time=None, duration_bounds={"ST": [1.0, 0.2]})
+
+
+def test_a_standing_end_is_at_rest_unless_the_scenario_says_otherwise():
+    assert _walk(STANDING, total_time=None).boundary_states == ("rest", "rest")
+    assert _walk(STANDING[:-1], total_time=None).boundary_states == ("rest", "free")
+    assert _walk(["LDS", "LSS", "RDS", "RSS", "LST"], total_time=None).boundary_states == ("free", "rest")
+
+
+def _support_rows(pattern):
+    problem, x0, _ = build_problem(_walk(pattern, total_time=None))
+    term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
+    keep, equal = term._mask()
+    n = len(problem.samples)
+    lower, upper = np.flatnonzero(keep[:n]), np.flatnonzero(keep[n:])
+    return problem, set(lower[equal[:len(lower)]]), set(upper), problem.samples
+
+
+def test_the_zmp_is_pinned_only_where_two_supports_share_a_single_point():
+    """At ``LDS -> LSS`` the supports meet in the left heel: one equality row, no upper row at the last sample
+    (the control); into and out of a standing stage they overlap over a stretch, so all four rows are kept as
+    inequalities."""
+    problem, pinned, upper, s = _support_rows(SETTLING)
+    first = {j: int(np.flatnonzero((s.stage == j) & (s.p == 0))[0]) for j in range(1, len(problem.stages))}
+    for j, k in first.items():
+        a, b = problem.stages[j - 1], problem.stages[j]
+        shared = a.leading == b.trailing
+        assert (k in pinned) == shared, (a.kind, b.kind)
+        assert ((k - 1) in upper) == (not shared), (a.kind, b.kind)
+    assert not problem.stages[0].leading == problem.stages[1].trailing      # LST -> LSS: not pinned
+    assert any(problem.stages[j - 1].leading == problem.stages[j].trailing for j in first)
+
+
+@pytest.mark.parametrize("pattern", [STANDING, SETTLING])
+def test_the_template_feet_are_continuous_and_flat_where_they_stand(pattern):
+    """Ankle and foot angle are continuous at every stage change (a foot lifts off a standing stage and lands
+    into one flat; the rear foot of ``LDS -> LST`` raises its heel and lowers it); in a standing stage both
+    feet are flat.  The control: the paper's ``LDS -> LSS`` trailing foot leaves at its push-off angle."""
+    sc = _walk(pattern, total_time=None)
+    template = Template(sc, sc.body(), initial_durations(sc))
+    eps = 1e-7
+    for j in range(1, len(template.stages)):
+        t = template.times[j]
+        for side in "lr":
+            (a0, p0), (a1, p1) = template.foot(side, t - eps), template.foot(side, t + eps)
+            assert np.abs(a1 - a0).max() < 1e-5 and abs(p1 - p0) < 1e-5, (j, side)
+    for j, st in enumerate(template.stages):
+        if st.support == "ST":
+            for u in (0.0, 0.5, 1.0):
+                t = template.times[j] + u * template.durations[j]
+                assert all(abs(template.foot(side, t)[1]) < 1e-9 for side in "lr")
+    paper = Template(load := _walk(WALK["stepping"]["pattern"], total_time=None), load.body(),
+                     initial_durations(load))
+    assert paper.foot("r", paper.times[1] - eps)[1] == pytest.approx(PUSHOFF_FOOT_ANGLE, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_a_pickup_that_ends_on_a_standing_stage_ends_standing():
+    """pickup-250 stands at the table and at the shelf (``LST ... RSS, LST``): its plan ends upright, the knees
+    within 40 deg of straight and the pelvis within 6 cm of its starting height (measured: 35 / 24 deg, 4.0
+    cm).  The control, the same task ending on a heel-and-toe double support (``... RSS, LDS``, the pattern of
+    before), ends in the split-stance crouch (measured: trailing knee 66 deg, pelvis 12.5 cm low)."""
+    from dataclasses import replace
+
+    from pipeline.predict import predict
+    from pipeline.scenario import load_scenario
+    from tests.optimized import optimized
+
+    def end_posture(pred):
+        pr = pred.problem
+        ev = pr.evaluate(pred.result.x)
+        ix = pr.body.coordinate_index
+        knees = max(-np.degrees(ev.q[-1, ix(f"{s}_knee")]) for s in "rl")
+        return knees, float(ev.q[0, ix("pelvis_y")] - ev.q[-1, ix("pelvis_y")])
+
+    standing = optimized("pickup-250")
+    assert standing.result.converged and standing.problem.scenario.pattern[-1] == "LST"
+    knees, drop = end_posture(standing)
+    assert knees <= 40.0 and abs(drop) <= 0.06, (knees, drop)
+    sc = load_scenario("pickup-250")
+    control = predict(replace(sc, pattern=("LDS",) + sc.pattern[1:-1] + ("LDS",)))
+    assert control.result.converged
+    knees, drop = end_posture(control)
+    assert knees > 50.0 and drop > 0.08, (knees, drop)
