@@ -11,7 +11,7 @@ optional; defaults in brackets)::
       - {name: box, points: [r_hand, l_hand], mass: 25.5}    # a carried object [kg], see below
     stepping:
       pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
-      duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9]}    # s
+      duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9], ST: [0.1, 1.5]}   # s; ST: standing stages
       total_time: 2.6                                       # s, or null = free
     boundary:
       - {point: l_toe, at: start, x: 0.0}
@@ -27,8 +27,9 @@ only the ``boundary`` points are fixed), ``rest`` (zero velocity and acceleratio
 walk; walk, then stand) or, as a pair, ``steady`` (a periodic gait: the end
 state is the start state advanced by the stride; the mirrored one, left and
 right swapped, when the pattern ends in the mirror of its first stage). Absent,
-it is ``steady`` where the pattern allows it (its last stage is its first or
-that stage's mirror) and ``free`` where it does not.
+it is ``rest`` at an end on a standing stage (``LST``/``RST``) and ``free`` at
+the other, else ``steady`` where the pattern allows it (its last stage is its
+first or that stage's mirror) and ``free`` where it does not.
 
 A load gives either ``force`` (and ``moment``), constant, at one ``point``, or
 ``mass``: a carried object held at ``point`` or by ``points`` (its mass shared

@@ -66,28 +66,53 @@ def test_a_standing_end_is_at_rest_unless_the_scenario_says_otherwise():
     assert _walk(["LDS", "LSS", "RDS", "RSS", "LST"], total_time=None).boundary_states == ("free", "rest")
 
 
-def _support_rows(pattern):
-    problem, x0, _ = build_problem(_walk(pattern, total_time=None))
-    term = next(t for t in problem.constraints if isinstance(t, ZMPSupport))
-    keep, equal = term._mask()
-    n = len(problem.samples)
-    lower, upper = np.flatnonzero(keep[:n]), np.flatnonzero(keep[n:])
-    return problem, set(lower[equal[:len(lower)]]), set(upper), problem.samples
+def _support(pattern, **formulation):
+    sc = _walk(pattern, total_time=None)
+    if formulation:
+        from dataclasses import replace
+        sc = replace(sc, formulation={**sc.formulation, **formulation})
+    problem, x0, _ = build_problem(sc)
+    return problem, x0, next(t for t in problem.constraints if isinstance(t, ZMPSupport))
 
 
 def test_the_zmp_is_pinned_only_where_two_supports_share_a_single_point():
     """At ``LDS -> LSS`` the supports meet in the left heel: one equality row, no upper row at the last sample
-    (the control); into and out of a standing stage they overlap over a stretch, so all four rows are kept as
-    inequalities."""
-    problem, pinned, upper, s = _support_rows(SETTLING)
-    first = {j: int(np.flatnonzero((s.stage == j) & (s.p == 0))[0]) for j in range(1, len(problem.stages))}
-    for j, k in first.items():
-        a, b = problem.stages[j - 1], problem.stages[j]
-        shared = a.leading == b.trailing
-        assert (k in pinned) == shared, (a.kind, b.kind)
-        assert ((k - 1) in upper) == (not shared), (a.kind, b.kind)
-    assert not problem.stages[0].leading == problem.stages[1].trailing      # LST -> LSS: not pinned
-    assert any(problem.stages[j - 1].leading == problem.stages[j].trailing for j in first)
+    (the control); into and out of a standing stage they overlap over a stretch: inequalities, with the margin
+    in full (not ramped to 0), the weaker of two rows on the same point left out."""
+    for pattern in (SETTLING, STANDING):
+        problem, _, term = _support(pattern)
+        keep, equal = term._mask()
+        s, n = problem.samples, len(problem.samples)
+        lower_kept = np.flatnonzero(keep[:n])
+        pinned = set(lower_kept[equal[:len(lower_kept)]])
+        m_lo, m_hi = term.margins()
+        margin = problem.options.zmp_margin
+        for j in range(1, len(problem.stages)):
+            k = int(np.flatnonzero((s.stage == j) & (s.p == 0))[0])
+            a, b = problem.stages[j - 1], problem.stages[j]
+            shared = a.leading == b.trailing
+            assert (k in pinned) == shared, (a.kind, b.kind)
+            assert keep[k] == (a.trailing != b.trailing), (a.kind, b.kind)
+            assert keep[n + k - 1] == (not shared and a.leading != b.leading), (a.kind, b.kind)
+            ramped = (m_hi[k - 1], m_lo[k])
+            assert ramped == ((0.0, 0.0) if shared else (margin, margin)), (a.kind, b.kind, ramped)
+        assert any(problem.stages[j - 1].leading == problem.stages[j].trailing for j in range(1, len(problem.stages)))
+
+
+def test_no_zmp_row_is_repeated_without_a_margin():
+    """``zmp_margin: 0``: at ``RSS -> LST`` both stages bound the ZMP by the right heel, at ``LST -> LSS`` by the
+    left toe; one row each, never the same row twice at one instant (a rank-deficient Jacobian)."""
+    problem, x0, term = _support(STANDING, zmp_margin=0.0)
+    tv = term.evaluate(problem.evaluate(x0))
+    jac = tv.jac.toarray()
+    rows = tv.rows
+    instants = rows - problem.samples.repeat[rows]                  # a stage change's two samples: one instant
+    for i in np.unique(instants):
+        at = np.flatnonzero(instants == i)
+        for u in range(len(at)):
+            for w in range(u + 1, len(at)):
+                same = abs(tv.value[at[u]] - tv.value[at[w]]) < 1e-12 and np.abs(jac[at[u]] - jac[at[w]]).max() < 1e-12
+                assert not same, (int(i), problem.stages[problem.samples.stage[rows[at[u]]]].kind)
 
 
 @pytest.mark.parametrize("pattern", [STANDING, SETTLING])
@@ -141,3 +166,18 @@ def test_a_pickup_that_ends_on_a_standing_stage_ends_standing():
     assert control.result.converged
     knees, drop = end_posture(control)
     assert knees > 50.0 and drop > 0.08, (knees, drop)
+
+
+def test_the_strength_limit_checks_both_sides_of_a_standing_change():
+    """Into and out of a standing stage the ground force is shared between other points on either side of the
+    change, so the torques of its two samples differ: both have strength rows; at a change through a shared
+    point (the control) the second sample has none."""
+    from pipeline.formulation.effort import StrengthLimit
+
+    problem, _, _ = _support(SETTLING, strength_limit=1.0)
+    term = next(t for t in problem.constraints if isinstance(t, StrengthLimit))
+    rows, s = set(term.rows()), problem.samples
+    for j in range(1, len(problem.stages)):
+        k = int(np.flatnonzero((s.stage == j) & (s.p == 0))[0])
+        a, b = problem.stages[j - 1], problem.stages[j]
+        assert (k in rows) == (a.leading != b.trailing), (a.kind, b.kind)

@@ -74,8 +74,10 @@ class EffortCost(_NeedsStrength):
 class StrengthLimit(_NeedsStrength):
     """``-limit <= tau_j / S_j <= limit`` at every instant and actuated joint [1] (``strength_limit``; 0 = off).
 
-    A stage change's two samples are one instant with one torque (the ZMP on the shared point), so the
-    second has no rows.
+    Where a stage change's two supports share a single point, its two samples are one instant with one torque
+    (the ZMP on the shared point), so the second has no rows; into and out of a standing stage (``LST``/``RST``)
+    the ground force is shared between other points on either side of the change, the torques differ, and
+    both samples have rows.
     """
 
     name, unit = "strength", "1"
@@ -89,7 +91,10 @@ class StrengthLimit(_NeedsStrength):
         return problem.options.strength_limit > 0
 
     def _samples(self) -> np.ndarray:
-        return np.flatnonzero(~self.problem.samples.repeat)
+        pr = self.problem
+        s, sts = pr.samples, pr.stages
+        shared = np.array([False] + [a.leading == b.trailing for a, b in zip(sts[:-1], sts[1:], strict=True)])
+        return np.flatnonzero(~(s.repeat & shared[s.stage]))
 
     def rows(self) -> np.ndarray:
         return np.repeat(self._samples(), len(self.problem.body.actuated))

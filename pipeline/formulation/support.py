@@ -39,7 +39,7 @@ class ZMPSupport(Term):
     load continuation.  The rows' unit is metres of ZMP at one body weight of normal
     reaction.
 
-    At a stage change the ZMP passes over the point both supports share (the
+    At a stage change of the paper's pattern the ZMP passes over the point both supports share (the
     leading point of one stage is the trailing point of the next), so the
     margin of the trailing side ramps up from 0 over the first
     ``MARGIN_RAMP`` of a stage and that of the leading side down to 0 over
@@ -55,11 +55,25 @@ class ZMPSupport(Term):
     (1 of 6 perturbed starts stalled).  They are one equality row instead
     (``x_ZMP = shared``, the same feasible set); with it 8 of 8 perturbed
     starts converged in 126-127 iterations.
+
+    Into and out of a standing stage (``LST``/``RST``) the supports overlap over a stretch: no ramp and no
+    equality there (``_mask``, ``margins``).
     """
 
     name, unit = "zmp_support", "m"
     order = 10
     scale, tolerance, sampled = 0.01, 1e-4, True
+
+    def _changes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per stage ``j`` (bool, one per stage; False for the last): whether at its change to ``j + 1`` the two
+        supports share a single point (``leading_j = trailing_j+1``), have the same trailing point, or the same
+        leading point (``RSS -> LST``: the right heel; ``LST -> LSS``: the left toe)."""
+        sts = self.problem.stages
+        pairs = list(zip(sts[:-1], sts[1:], strict=True))
+        shared = np.array([a.leading == b.trailing for a, b in pairs] + [False])
+        same_trailing = np.array([a.trailing == b.trailing for a, b in pairs] + [False])
+        same_leading = np.array([a.leading == b.leading for a, b in pairs] + [False])
+        return shared, same_trailing, same_leading
 
     def _mask(self):
         """Rows kept of ``[lower side (n), upper side (n)]``, and which kept rows are equalities.
@@ -67,15 +81,18 @@ class ZMPSupport(Term):
         Only a stage change whose two supports share a single point (the previous stage's leading point is the
         next one's trailing point) is one equality row; at a change into or out of a standing stage
         (``LST``/``RST``) the two supports overlap over a stretch (``LDS -> LST``: from the trailing toe to the
-        leading heel) and the four rows stay inequalities."""
+        leading heel) and the rows stay inequalities, but where both stages bound a side by the same point the
+        weaker of its two rows is left out (with ``zmp_margin: 0`` they would be one row twice, and the
+        Jacobian rank-deficient)."""
         pr = self.problem
         s = pr.samples
         n = len(s)
-        sts = pr.stages
-        shared = np.array([sts[j].leading == sts[j + 1].trailing for j in range(len(sts) - 1)] + [False])
-        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1) & shared[s.stage]
-        keep = np.concatenate([np.ones(n, bool), ~last])
-        pinned = s.repeat & shared[np.maximum(s.stage - 1, 0)]
+        shared, same_trailing, same_leading = self._changes()
+        before = np.maximum(s.stage - 1, 0)
+        last = (s.p == s.per_stage) & (s.stage < pr.layout.n_stages - 1)
+        keep = np.concatenate([~(s.repeat & same_trailing[before]),
+                               ~(last & (shared[s.stage] | same_leading[s.stage]))])
+        pinned = s.repeat & shared[before]
         equal = np.concatenate([pinned, np.zeros(n, bool)])[keep]
         return keep, equal
 
@@ -85,11 +102,18 @@ class ZMPSupport(Term):
         return np.concatenate([np.arange(n), np.arange(n)])[keep]
 
     def margins(self) -> tuple[np.ndarray, np.ndarray]:
-        """The ramped margins of the trailing and the leading side at each sample [m], each (n,)."""
+        """The margins of the trailing and the leading side at each sample [m], each (n,): ramped (class
+        docstring) at the motion's ends and where the ZMP passes over the point two stages share; full at a
+        change into or out of a standing stage, where the supports overlap."""
         pr = self.problem
+        st = pr.samples.stage
         s = pr.samples.p / pr.samples.per_stage
         m = pr.options.zmp_margin
-        return m * np.minimum(1.0, s / MARGIN_RAMP), m * np.minimum(1.0, (1.0 - s) / MARGIN_RAMP)
+        shared = self._changes()[0]
+        ramp_start = (st == 0) | shared[np.maximum(st - 1, 0)]
+        ramp_end = (st == pr.layout.n_stages - 1) | shared[st]
+        return (m * np.where(ramp_start, np.minimum(1.0, s / MARGIN_RAMP), 1.0),
+                m * np.where(ramp_end, np.minimum(1.0, (1.0 - s) / MARGIN_RAMP), 1.0))
 
     def bounds(self):
         keep, equal = self._mask()
