@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from pipeline.scenario import load_scenario, total_time_range
+from pipeline.scenario import DURATION_DEFAULTS, load_scenario, total_time_range
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_range import run_point  # noqa: E402  (the same optimize-and-validate step as the range map)
@@ -60,7 +60,7 @@ def draw(rng: np.random.Generator, index: int, kinds=KINDS, standing: bool = Fal
     bounds = {"DS": [0.08, 0.4], "SS": [0.3, 0.9]}
     if standing and kind in ("walk-rest", "pickup"):
         pattern = ["LST"] + pattern[1:-1] + ["LST"]                 # ... RSS, LST: the last step lands flat
-        bounds["ST"] = [0.1, 1.5]
+        bounds["ST"] = list(DURATION_DEFAULTS["ST"])
     shortest, longest = total_time_range(pattern, bounds)
     total = round(float(np.clip(stride / pace, 1.02 * shortest, 0.98 * longest)), 2)
     doc = {"name": f"r{index:02d}-{kind}", "body": {"model": "human13", "mass": mass, "height": height},

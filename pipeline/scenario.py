@@ -11,7 +11,7 @@ optional; defaults in brackets)::
       - {name: box, points: [r_hand, l_hand], mass: 25.5}    # a carried object [kg], see below
     stepping:
       pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
-      duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9], ST: [0.1, 1.5]}   # s; ST: standing stages
+      duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9], ST: [0.3, 1.5]}   # s; ST: standing stages
       total_time: 2.6                                       # s, or null = free
     boundary:
       - {point: l_toe, at: start, x: 0.0}
@@ -60,8 +60,13 @@ STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS", "LST", "RST")
 NEXT_STAGE = {"LDS": ("LSS", "LST"), "LSS": ("RDS", "RST"), "RDS": ("RSS", "RST"), "RSS": ("LDS", "LST"),
               "LST": ("LSS",), "RST": ("RSS",)}
 STANDING_STAGES = ("LST", "RST")
-#: Support kinds (``Stage.support``) and their default duration bounds [s].
-DURATION_DEFAULTS = {"DS": (0.05, 0.4), "SS": (0.3, 0.9), "ST": (0.1, 1.5)}
+#: Support kinds (``Stage.support``) and their default duration bounds [s].  A standing stage lasts at least
+#: 0.3 s: a person starting to walk from standing first shifts the centre of pressure back and toward the swing
+#: foot for about 0.3-0.6 s (the anticipatory postural adjustments of gait initiation; Crenna & Frigo 1991,
+#: J Physiol 437:635; Halliday et al. 1998, Gait Posture 8:8).  Measured: with 0.1 s the optimum took the
+#: minimum, and walks and a push from standing started so abruptly that their replays left the ZMP by 16-51 cm
+#: in the first 30 ms (cop_zmp_max_m failed); with 0.3 s they validate.
+DURATION_DEFAULTS = {"DS": (0.05, 0.4), "SS": (0.3, 0.9), "ST": (0.3, 1.5)}
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
 #: Task states at the ends of a motion (``boundary_states``) and the mirror of each stage.
 BOUNDARY_STATES = ("free", "rest", "steady")

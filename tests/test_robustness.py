@@ -142,7 +142,7 @@ def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(
 
 
 def test_a_tall_bodys_standing_pickup_converges_directly(tmp_path):
-    """pickup-250 itself (standing stages at its ends) with the 1.95 m body of the test above: measured, 33 + 46
+    """pickup-250 itself (standing stages at its ends) with the 1.95 m body of the test above: measured, 30 + 70
     iterations, no continuation; it validates."""
     from validate.compare import validate_plan
     from validate.mjcf import write_run

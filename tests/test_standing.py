@@ -141,7 +141,7 @@ def test_the_template_feet_are_continuous_and_flat_where_they_stand(pattern):
 @pytest.mark.slow
 def test_a_pickup_that_ends_on_a_standing_stage_ends_standing():
     """pickup-250 stands at the table and at the shelf (``LST ... RSS, LST``): its plan ends upright, the knees
-    within 40 deg of straight and the pelvis within 6 cm of its starting height (measured: 35 / 24 deg, 4.0
+    within 40 deg of straight and the pelvis within 6 cm of its starting height (measured: 31 / 26 deg, 2.9
     cm).  The control, the same task ending on a heel-and-toe double support (``... RSS, LDS``, the pattern of
     before), ends in the split-stance crouch (measured: trailing knee 66 deg, pelvis 12.5 cm low)."""
     from dataclasses import replace
@@ -181,3 +181,28 @@ def test_the_strength_limit_checks_both_sides_of_a_standing_change():
         k = int(np.flatnonzero((s.stage == j) & (s.p == 0))[0])
         a, b = problem.stages[j - 1], problem.stages[j]
         assert (k in rows) == (a.leading != b.trailing), (a.kind, b.kind)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pattern", [STANDING, ["LDS", "LSS", "RDS", "RST", "RSS", "LDS", "LSS", "RDS"]],
+                         ids=["stand-walk-stand", "pause"])
+def test_walks_from_standing_and_with_a_pause_converge_and_validate(pattern, tmp_path):
+    """The built-in walk from standing to standing in 3.4 s (measured: 83 iterations), and one that pauses on
+    both feet in mid-stride (steady ends, 1 m: 117 iterations): each converges from its generic guess and
+    passes every MuJoCo check."""
+    from validate.compare import validate_plan
+    from validate.mjcf import write_run
+    from validate.plan import load_plan
+
+    from pipeline.predict import predict
+
+    doc = {**WALK, "name": "standing-walk",
+           "stepping": {**WALK["stepping"], "pattern": pattern, "total_time": 3.4 if pattern == STANDING else 3.0}}
+    doc.pop("boundary_states", None)
+    if pattern != STANDING:
+        doc["boundary"] = [{**bc, "x": 1.0} if bc["at"] == "end" else bc for bc in WALK["boundary"]]
+    pred = predict(parse_scenario(doc, "t.yaml"))
+    assert pred.result.converged, pred.result.message
+    write_run(pred, tmp_path / "run")
+    validation = validate_plan(load_plan(tmp_path / "run"))
+    assert validation.passed, validation.failed()

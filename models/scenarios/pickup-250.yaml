@@ -14,7 +14,7 @@ loads:
 # crouch (trailing knee 66 deg, pelvis 12.5 cm low; README, Human motion).
 stepping:
   pattern: [LST, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LST]
-  duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9], ST: [0.1, 1.5]}
+  duration_bounds: {DS: [0.08, 0.4], SS: [0.3, 0.9], ST: [0.3, 1.5]}
   total_time: 2.6
 boundary:
   - {point: r_hand, at: start, x: 0.4, y: 0.8}
