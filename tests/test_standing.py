@@ -190,11 +190,10 @@ def test_walks_from_standing_and_with_a_pause_converge_and_validate(pattern, tmp
     """The built-in walk from standing to standing in 3.4 s (measured: 83 iterations), and one that pauses on
     both feet in mid-stride (steady ends, 1 m: 117 iterations): each converges from its generic guess and
     passes every MuJoCo check."""
+    from pipeline.predict import predict
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
-
-    from pipeline.predict import predict
 
     doc = {**WALK, "name": "standing-walk",
            "stepping": {**WALK["stepping"], "pattern": pattern, "total_time": 3.4 if pattern == STANDING else 3.0}}
