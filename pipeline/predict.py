@@ -112,8 +112,10 @@ STOPPED = ("interrupted", "timeout")
 
 
 def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
-            offset: int = 0, deadline: float | None = None) -> tuple[SolveResult, list]:
-    """Phase 1 (kinematic) then phase 2 (full) from x0; the result's counts cover both phases."""
+            offset: int = 0, deadline: float | None = None) -> tuple[SolveResult, list, SolveResult]:
+    """Phase 1 (kinematic) then phase 2 (full) from x0; the result's counts cover both phases.  Returns the
+    result, the phase records and phase 1's result (which does not depend on the strength limit, the
+    stability or the effort weight: ``_strength_continuation`` goes on from it)."""
     # no stability or effort cost: without the ZMP constraints the ground forces (and so the torques) are
     # those of a motion that cannot stand
     kinematic = Problem(problem.scenario, problem.body, replace(problem.options, stability_weight=0.0,
@@ -127,8 +129,9 @@ def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tol
     phases = [_phase("kinematic", first)]
     if first.status.value in (*STOPPED, "infeasible"):
         # Phase 1's constraints are a subset of phase 2's: infeasible there means infeasible here.
-        return first, phases
-    return _follow(problem, first, "full", phases, backend, iterations, tolerance, log, offset, deadline), phases
+        return first, phases, first
+    return (_follow(problem, first, "full", phases, backend, iterations, tolerance, log, offset, deadline), phases,
+            first)
 
 
 def _follow(problem: Problem, first: SolveResult, name: str, phases: list, backend: str, iterations: int,
@@ -168,7 +171,7 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     """
     phases: list = []
     unloaded, x0, _ = build_problem(scaled_scenario(scenario, 0.0))
-    result, parts = _direct(unloaded, x0, backend, iterations, tolerance, log, offset, deadline)
+    result, parts, _ = _direct(unloaded, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += [dict(p, phase=f"continuation 0: {p['phase']}") for p in parts]
     if not result.converged:
         return result, phases, 0.0, None
@@ -208,20 +211,27 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     return last, phases, solved, x
 
 
-def _strength_continuation(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
-                           offset: int, deadline: float | None = None) -> tuple[SolveResult, list]:
-    """Solve without the strength limit (``_direct``), then with it from that motion.
+def _strength_continuation(problem: Problem, kinematic: SolveResult, backend: str, iterations: int,
+                           tolerance: float, log, offset: int,
+                           deadline: float | None = None) -> tuple[SolveResult, list]:
+    """Solve without the strength limit, then with it from that motion.
 
     A generic guess whose torques exceed the strength at many instants can
     stall the direct solve of a problem whose unlimited optimum already
     keeps within strength (a 1.95 m body standing at rest at pickup-250's
     targets, its box left out, stopped infeasible; unlimited, it needed 2.4 N
-    m/kg of its 3.0 at the ankle).  The result's counts cover both solves.
+    m/kg of its 3.0 at the ankle).  The solve without the limit starts from
+    the direct solve's phase 1 (``kinematic``), which has no strength rows:
+    running it again gave the same point after the same 24-63 iterations.
+    The result's counts cover both solves (not phase 1, counted already).
     """
     relaxed = Problem(problem.scenario, problem.body, replace(problem.options, strength_limit=0.0),
                       reference=problem.reference)
-    first, parts = _direct(relaxed, x0, backend, iterations, tolerance, log, offset, deadline)
-    phases = [dict(p, phase=f"strength limit off: {p['phase']}") for p in parts]
+    phases: list = []
+    first = _follow(relaxed, kinematic, "strength limit off: full", phases, backend, iterations, tolerance, log,
+                    offset - kinematic.iterations, deadline)
+    first = replace(first, iterations=first.iterations - kinematic.iterations,
+                    evaluations=first.evaluations - kinematic.evaluations)
     if not first.converged:
         return first, phases
     return _follow(problem, first, "strength limit on", phases, backend, iterations, tolerance, log, offset,
@@ -317,7 +327,7 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                               time.perf_counter() - begin, backend, checks, phases,
                               {"name": "warm-start", "load_factor_solved": 1.0 if warm.converged else None})
     initial_violations = problem.violations(x0)
-    result, direct = _direct(problem, x0, backend, iterations, tolerance, log, offset, deadline)
+    result, direct, kinematic = _direct(problem, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += direct
     strategy = {"name": "direct", "load_factor_solved": 1.0 if result.converged else None}
     if warm is not None:                    # the generic guess after the warm start failed
@@ -326,8 +336,8 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                          evaluations=result.evaluations + warm.evaluations)
     statics, partial = None, None
     if (not result.converged and result.status.value not in (*STOPPED, "failed")
-            and problem.options.strength_limit > 0.0):
-        strong, steps = _strength_continuation(problem, x0, backend, iterations, tolerance, log,
+            and problem.options.strength_limit > 0.0 and kinematic.status.value not in (*STOPPED, "infeasible")):
+        strong, steps = _strength_continuation(problem, kinematic, backend, iterations, tolerance, log,
                                                result.iterations, deadline)
         phases += steps
         counts = {"iterations": result.iterations + strong.iterations,

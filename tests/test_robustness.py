@@ -134,7 +134,7 @@ def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(
     pred = predict(scenario)
     assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
     assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
-    assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: kinematic", "strength limit off: full",
+    assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: full",
                                                      "strength limit on"]
     write_run(pred, tmp_path / "run")
     validation = validate_plan(load_plan(tmp_path / "run"))
