@@ -47,7 +47,7 @@ from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.limbs import Geometry, foot_motion, rot, two_links
 from pipeline.scenario import Scenario
-from pipeline.stepping import FOOT_OF, footsteps, stages
+from pipeline.stepping import FOOT_OF, footsteps, hands_over, stages
 from pipeline.zmp import ZMPModel
 
 #: Template parameters (documented in the README).
@@ -384,12 +384,11 @@ class Template:
         two supports overlap (the one point they share, in the paper's pattern)."""
         feet = self.body.foot_points
         knots = [self.support_centre(0.0)]
-        for j in range(len(self.stages) - 1):
+        for j, single in enumerate(hands_over(self.stages)):
             t_j = self.times[j + 1]
             a, b = self.stages[j], self.stages[j + 1]
-            shared = set(a.contact) & set(b.contact)
-            if len(shared) == 1:
-                knots.append(self.foot_point(feet[shared.pop()], t_j)[0])
+            if single:
+                knots.append(self.foot_point(feet[a.leading], t_j)[0])
                 continue
             lo = max(self.foot_point(feet[a.trailing], t_j)[0], self.foot_point(feet[b.trailing], t_j)[0])
             hi = min(self.foot_point(feet[a.leading], t_j)[0], self.foot_point(feet[b.leading], t_j)[0])

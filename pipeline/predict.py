@@ -227,11 +227,9 @@ def _strength_continuation(problem: Problem, kinematic: SolveResult, backend: st
     """
     relaxed = Problem(problem.scenario, problem.body, replace(problem.options, strength_limit=0.0),
                       reference=problem.reference)
-    phases: list = []
-    first = _follow(relaxed, kinematic, "strength limit off: full", phases, backend, iterations, tolerance, log,
-                    offset - kinematic.iterations, deadline)
-    first = replace(first, iterations=first.iterations - kinematic.iterations,
-                    evaluations=first.evaluations - kinematic.evaluations)
+    first = solve(relaxed, kinematic.x, backend=backend, max_iterations=iterations, tolerance=tolerance,
+                  log=_shifted(log, offset), deadline=deadline)
+    phases = [_phase("strength limit off: full", first)]
     if not first.converged:
         return first, phases
     return _follow(problem, first, "strength limit on", phases, backend, iterations, tolerance, log, offset,

@@ -68,6 +68,13 @@ class Stage:
         return self.kind[1:]
 
 
+def hands_over(stage_list) -> list[bool]:
+    """Per stage change ``j -> j + 1``: whether the two supports share a single point, the leading point of
+    ``j`` being the trailing point of ``j + 1`` (every change of the paper's pattern: the ZMP passes over that
+    point), rather than overlap over a stretch (a change into or out of a standing stage)."""
+    return [a.leading == b.trailing for a, b in zip(stage_list[:-1], stage_list[1:], strict=True)]
+
+
 def support_points(stage_list, stage_of, foot_points: dict[str, str]) -> tuple[list[str], list[str]]:
     """Body point names of the trailing and leading support point at each sample.
 

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pipeline.formulation.term import Term, TermValue, register, time_integral
+from pipeline.stepping import hands_over
 
 if TYPE_CHECKING:
     from pipeline.formulation.evaluation import Evaluation
@@ -91,9 +92,8 @@ class StrengthLimit(_NeedsStrength):
         return problem.options.strength_limit > 0
 
     def _samples(self) -> np.ndarray:
-        pr = self.problem
-        s, sts = pr.samples, pr.stages
-        shared = np.array([False] + [a.leading == b.trailing for a, b in zip(sts[:-1], sts[1:], strict=True)])
+        s = self.problem.samples
+        shared = np.array([False] + hands_over(self.problem.stages))        # at the change into each stage
         return np.flatnonzero(~(s.repeat & shared[s.stage]))
 
     def rows(self) -> np.ndarray:

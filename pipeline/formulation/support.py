@@ -14,6 +14,7 @@ import numpy as np
 from scipy import sparse
 
 from pipeline.formulation.term import Term, TermValue, register
+from pipeline.stepping import hands_over
 
 if TYPE_CHECKING:
     from pipeline.formulation.evaluation import Evaluation
@@ -70,7 +71,7 @@ class ZMPSupport(Term):
         leading point (``RSS -> LST``: the right heel; ``LST -> LSS``: the left toe)."""
         sts = self.problem.stages
         pairs = list(zip(sts[:-1], sts[1:], strict=True))
-        shared = np.array([a.leading == b.trailing for a, b in pairs] + [False])
+        shared = np.array(hands_over(sts) + [False])
         same_trailing = np.array([a.trailing == b.trailing for a, b in pairs] + [False])
         same_leading = np.array([a.leading == b.leading for a, b in pairs] + [False])
         return shared, same_trailing, same_leading
