@@ -8,12 +8,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from pipeline import between
 from pipeline.derivcheck import JacobianCheck, check_jacobian
 from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.ipopt_backend import KINEMATIC_MAX_GRADIENT
 from pipeline.scenario import Scenario
-from pipeline.solve import IterationRecord, SolveResult, deferred_sigint, solve
+from pipeline.solve import IterationRecord, SolveResult, Status, deferred_sigint, solve
 from pipeline.statics import StaticBalance, scenario_balance
 
 
@@ -321,9 +322,11 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                      deadline=deadline)
         phases, offset = [_phase("warm-start", warm)], warm.iterations
         if warm.converged or warm.status.value in STOPPED:
-            return Prediction(scenario, problem, template, given, warm, problem.violations(given),
-                              time.perf_counter() - begin, backend, checks, phases,
-                              {"name": "warm-start", "load_factor_solved": 1.0 if warm.converged else None})
+            strategy = {"name": "warm-start", "load_factor_solved": 1.0 if warm.converged else None}
+            sc, pr, warm, strategy = _between_samples_gate(scenario, problem, template, warm, phases, strategy,
+                                                           backend, iterations, tolerance, log, deadline)
+            return Prediction(sc, pr, template, given, warm, problem.violations(given),
+                              time.perf_counter() - begin, backend, checks, phases, strategy)
     initial_violations = problem.violations(x0)
     result, direct, kinematic = _direct(problem, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += direct
@@ -366,8 +369,67 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                 strategy = {"name": f"{strategy['name']}, then load-continuation", "load_factor_solved": solved}
                 partial = (solved, solved_x) if solved > 0 else None
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
+    scenario, problem, result, strategy = _between_samples_gate(scenario, problem, template, result, phases,
+                                                                strategy, backend, iterations, tolerance, log,
+                                                                deadline)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
                       time.perf_counter() - begin, backend, checks, phases, strategy, statics, partial)
+
+
+#: A converged plan that breaks its constraints between the samples (``between.between_samples_faults``) is
+#: solved again from itself with this many times the samples per stage, up to ``REFINE_STEPS`` times (and at
+#: most the schema's 100 samples per stage).
+REFINE_FACTOR = 2
+REFINE_STEPS = 2
+
+
+def _between_samples_gate(scenario: Scenario, problem: Problem, template: Template, result: SolveResult,
+                          phases: list, strategy: dict, backend: str, iterations: int, tolerance: float, log,
+                          deadline: float | None) -> tuple[Scenario, Problem, SolveResult, dict]:
+    """Take a converged ``result`` only if its motion keeps the constraints between the samples too.
+
+    The optimizer sees the samples only; a plan at the edge of feasibility
+    can meet every constraint there and leave the base of support between
+    them (the replay then fails).  Such a plan is solved again from itself
+    with ``REFINE_FACTOR`` times the samples (phase ``"<n> samples per
+    stage"``; the scenario and problem returned are the refined ones).  When
+    the faults remain after ``REFINE_STEPS`` refinements, or a refined solve
+    does not converge, the result is not converged: status ``infeasible``
+    (or the refined solve's own), the message naming what happens between
+    the samples, with its numbers.  A plan without faults returns unchanged.
+    """
+    if not result.converged:
+        return scenario, problem, result, strategy
+    faults = between.between_samples_faults(problem, between.between_samples(problem, problem.evaluate(result.x)))
+    sc, pr, res = scenario, problem, result
+    for _ in range(REFINE_STEPS):
+        n = min(100, sc.samples_per_stage * REFINE_FACTOR)
+        if not faults or n == sc.samples_per_stage:
+            break
+        sc = replace(sc, samples_per_stage=n)
+        bare = Problem(sc, pr.body, pr.options)
+        pr = Problem(sc, pr.body, pr.options, reference=reference_poses(template, bare.samples))
+        again = solve(pr, np.clip(res.x, *pr.bounds()), backend=backend, max_iterations=iterations,
+                      tolerance=tolerance, log=_shifted(log, res.iterations), deadline=deadline)
+        phases.append(_phase(f"{n} samples per stage", again))
+        res = replace(again, iterations=res.iterations + again.iterations,
+                      evaluations=res.evaluations + again.evaluations)
+        if not res.converged:
+            break
+        faults = between.between_samples_faults(pr, between.between_samples(pr, pr.evaluate(res.x)))
+    if pr is not problem:
+        strategy = {**strategy, "name": f"{strategy['name']}, then refined samples",
+                    "samples_per_stage": sc.samples_per_stage}
+    if res.converged and faults:
+        res = replace(res, status=Status.INFEASIBLE,
+                      message=f"converged at the samples, but between them {'; '.join(faults)} "
+                              f"(with {sc.samples_per_stage} samples per stage)")
+    elif not res.converged:
+        res = replace(res, message=f"{res.message}; the plan converged with {scenario.samples_per_stage} samples "
+                                   f"per stage but between them {'; '.join(faults)}")
+    if not res.converged:
+        strategy = {**strategy, "load_factor_solved": None}
+    return sc, pr, res, strategy
 
 
 def _phase(name: str, res: SolveResult) -> dict:

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
+from pipeline.between import between_samples
 from pipeline.stepping import FOOT_OF, footsteps
 from pipeline.zmp import object_effects
 
@@ -81,45 +82,6 @@ def trajectory_table(problem, ev, tau: np.ndarray) -> tuple[list[str], np.ndarra
                             pos.reshape(len(ev.t), -1), tau])
     stage_names = [problem.stages[j].kind for j in problem.samples.stage]
     return cols, data, stage_names
-
-
-#: Grid of the between-samples check [s].
-DENSE_STEP_S = 0.001
-
-
-def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]:
-    """The constraints on a dense time grid, where the optimizer does not look (it sees the samples only).
-
-    Largest ZMP distance outside the base of support [m], smallest normal
-    reaction [body weights], largest |F_t| / F_n, largest |y| of a stance
-    point [m], largest |x velocity| of a non-slipping stance point [m/s].
-    """
-    from pipeline.motion import Motion
-    from pipeline.stepping import FOOT_POINTS
-
-    motion = Motion.of_solution(problem, ev.x)
-    t = np.linspace(0.0, motion.total_time, max(2, int(round(motion.total_time / step)) + 1))
-    q, qd, qdd = motion.state(t)
-    zmp = problem.zmp_model.evaluate(q, qd, qdd)
-    stage = motion.stage_at(t)
-    feet = problem.body.foot_points
-    kin = problem.kin
-    pts = kin.evaluate(q, qd, points=np.array([kin.index[feet[k]] for k in FOOT_POINTS]))
-    col = {k: i for i, k in enumerate(FOOT_POINTS)}
-    rows = np.arange(len(t))
-    lo = pts.pos[rows, [col[problem.stages[j].trailing] for j in stage], 0]
-    hi = pts.pos[rows, [col[problem.stages[j].leading] for j in stage], 0]
-    weight = problem.weight
-    height = max((abs(pts.pos[k, col[p], 1]) for k, j in enumerate(stage) for p in problem.stages[j].contact),
-                 default=0.0)
-    slip = max((abs(pts.vel[k, col[p], 0]) for k, j in enumerate(stage) for p in problem.stages[j].no_slip),
-               default=0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.abs(zmp.tangential) / zmp.normal
-    return {"zmp_outside_support_m": float(np.max(np.maximum(lo - zmp.x, 0) + np.maximum(zmp.x - hi, 0))),
-            "normal_force_min_bw": float(zmp.normal.min() / weight),
-            "friction_ratio_max": float(np.max(np.where(zmp.normal > 0, ratio, np.inf))),
-            "stance_height_max_m": float(height), "stance_slip_max_mps": float(slip), "grid_step_s": step}
 
 
 #: A coordinate within this of a limit is "at" it (``partial_limits``) [rad, or m for the pelvis].

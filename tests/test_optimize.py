@@ -126,7 +126,7 @@ def test_matches_the_golden_summary(name):
 @pytest.mark.parametrize("name", BUILTIN)
 def test_constraints_hold_between_the_samples_too(name):
     """On a 1 ms grid (where the optimizer does not look): ZMP in support, friction and normal force kept."""
-    from pipeline.results import between_samples
+    from pipeline.between import between_samples
 
     pred = optimized(name)
     problem = pred.problem

@@ -322,3 +322,25 @@ def test_the_filtered_cop_follows_a_fast_swing_to_the_last_instant(scipy_default
     _, filtered = compare.filtered_force(rec)
     end = np.abs(filtered - cop)[t > 0.9].max()
     assert (end > 0.02) if scipy_default else (end < 0.01), end
+
+
+@pytest.mark.parametrize("with_start", [False, True])
+def test_the_contacts_first_impulse_does_not_ring_into_the_filtered_cop(with_start):
+    """A replay's first milliseconds, shaped as a stand-walk-stand replay's (its normal force and raw CoP at
+    13 instants, then 785 N at -0.18 m): a 4200 N impulse as the soft contacts settle, the raw CoP swinging
+    over 25 cm.  Filtered from after the settling window the CoP follows the raw one from there on; filtered
+    from the start (the control, as before) the impulse's ringing carries the CoP about 6 cm off after the
+    window (on that replay, where the ringing took the filtered normal force down to 44 N: 1.1 m)."""
+    from types import SimpleNamespace
+
+    import validate.compare as compare
+
+    t = np.arange(0.0, 1.0, 2.5e-4)
+    at = [0, 0.0008, 0.0015, 0.0023, 0.003, 0.0045, 0.006, 0.0082, 0.009, 0.0098, 0.0105, 0.012, 0.0135, 1.0]
+    fz = np.interp(t, at, [2534, 4201, 1854, 1358, 748, 572, 474, 443, 287, 276, 611, 692, 694, 785])
+    cop = np.interp(t, at, [-0.07, -0.249, -0.255, -0.178, -0.116, -0.083, -0.069, -0.093, -0.001, -0.001,
+                            -0.165, -0.186, -0.19, -0.18])
+    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    _, filtered = compare.filtered_force(rec, settle_s=0.0 if with_start else compare.SETTLE_S)
+    off = np.abs(filtered - cop)[t > compare.SETTLE_S].max()
+    assert (off > 0.04) if with_start else (off < 0.001), off

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.between import DENSE_STEP_S
 from pipeline.kinematics import Kinematics
-from pipeline.results import DENSE_STEP_S
 from pipeline.scenario import VALIDATION_THRESHOLDS
 from pipeline.zmp import ZMPModel
 from validate.inverse import inverse_zmp
@@ -74,20 +74,28 @@ def inverse_check(plan: Plan) -> tuple[float, dict]:
     return max(worst.values()), worst
 
 
-def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ):
-    """Zero-phase low-pass filtered ground reaction (n, 2) [N] and CoP (n,) [m] of a replay."""
+def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle_s: float = SETTLE_S):
+    """Zero-phase low-pass filtered ground reaction (n, 2) [N] and CoP (n,) [m] of a replay.
+
+    Only the record after the settling window (``settle_s``) is filtered; within it the raw values are
+    returned.  The soft contacts' first milliseconds carry an impulse of several body weights (a replay from
+    rest: 4200 N at 0.8 ms); filtered with the rest, its ringing drove the filtered normal force through
+    zero past the window, and the CoP formed from it 1.1 m off the raw one, which followed the plan within
+    1 cm.
+    """
     from scipy.signal import butter, filtfilt
 
-    if len(rec.t) < 64:                          # too short to filter: a replay stopped at once
+    start = max(1, int(np.searchsorted(rec.t, settle_s, side="right")))
+    if len(rec.t) - start < 64:                  # too short to filter: a replay stopped at once
         return rec.grf.copy(), rec.cop.copy()
     dt = float(rec.t[1] - rec.t[0])
     b, a = butter(4, cutoff_hz, fs=1.0 / dt)
-    pad = min(int(round(FILTER_PAD_PERIODS / (cutoff_hz * dt))), len(rec.t) - 2)
-    grf = filtfilt(b, a, rec.grf[1:], axis=0, padlen=pad)
-    moment = filtfilt(b, a, rec.cop_moment[1:], padlen=pad)
-    grf = np.vstack([rec.grf[:1], grf])
+    pad = min(int(round(FILTER_PAD_PERIODS / (cutoff_hz * dt))), len(rec.t) - start - 2)
+    grf = filtfilt(b, a, rec.grf[start:], axis=0, padlen=pad)
+    moment = filtfilt(b, a, rec.cop_moment[start:], padlen=pad)
+    grf = np.vstack([rec.grf[:start], grf])
     with np.errstate(invalid="ignore", divide="ignore"):
-        cop = np.concatenate([rec.cop[:1], moment / grf[1:, 1]])
+        cop = np.concatenate([rec.cop[:start], moment / grf[start:, 1]])
     return grf, cop
 
 
