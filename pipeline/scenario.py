@@ -204,7 +204,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
                  "max_iterations": r.integer(opt.get("max_iterations", 500), "optimizer.max_iterations", 1),
                  "tolerance": r.number(opt.get("tolerance", 1e-6), "optimizer.tolerance", 0.0, 1.0,
                                        low_open=True)}
-    formulation = _parse_formulation(r, top.get("formulation", {}))
+    formulation = _parse_formulation(r, top.get("formulation", {}), body.coordinates)
     validation = _parse_validation(r, top.get("validation", {}))
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
@@ -257,7 +257,7 @@ def _parse_validation(r: Reader, doc: object) -> dict:
     return out
 
 
-def _parse_formulation(r: Reader, doc: object) -> dict:
+def _parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...]) -> dict:
     from pipeline.formulation.options import CONSTRAINT_FORMS, formulation_keys
 
     keys = formulation_keys()
@@ -266,7 +266,10 @@ def _parse_formulation(r: Reader, doc: object) -> dict:
     for key, value in d.items():
         kind, low, high = keys[key]
         f = f"formulation.{key}"
-        if kind is int:
+        if kind is dict:            # coordinate name -> number
+            m = r.mapping(value, f, set(coordinates))
+            out[key] = {name: r.number(v, f"{f}.{name}", low, high) for name, v in m.items()}
+        elif kind is int:
             out[key] = r.integer(value, f, low, high)
         elif kind is str:
             out[key] = r.string(value, f, list(CONSTRAINT_FORMS))

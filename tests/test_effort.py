@@ -58,16 +58,19 @@ def test_the_cost_is_the_reported_torques_integral_at_the_optimum():
     assert np.abs(r).max() > 0.2                                   # real torques, not a trivial agreement
 
 
-def test_effort_lowers_the_walks_hip_and_knee_torques():
+def test_effort_lowers_the_walks_torques_and_frees_its_knees():
     """The outcome of the cost: without it (effort_weight 0) the walk needs at least 25 % more hip and knee
-    torque (measured: 2.5 and 1.9 against 1.4 and 1.2 N m/kg)."""
+    torque (measured: 2.3 and 2.1 against 1.1 and 1.0 N m/kg), swings the knee less and keeps the stance
+    knee more flexed (measured: 40 and 21 deg against 51 and 9 deg)."""
     with_effort, without = _figures(optimized("walk")), _figures(_with("walk", effort_weight=0.0))
     for joint in ("hip", "knee"):
         assert without[f"peak_torque_{joint}"]["value"] > 1.25 * with_effort[f"peak_torque_{joint}"]["value"]
+    assert without["knee_swing_peak"]["value"] < with_effort["knee_swing_peak"]["value"] - 5.0
+    assert without["knee_stance_min"]["value"] > with_effort["knee_stance_min"]["value"] + 5.0
 
 
 #: Built-ins whose peak hip, knee or ankle torque the cost alone does not keep within 3 N m/kg, and why.
-OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.7/3.0/4.0 N m/kg, 1.6-1.8 body weights on the trailing toe at "
+OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.0/2.8/4.3 N m/kg, 1.6-1.8 body weights on the trailing toe at "
                              "each double support's start; strength_limit: 1.0 finds one within 3.0 (README)"}
 
 
@@ -84,11 +87,8 @@ WALK_TARGETS = {"peak_torque_hip": (1.5, "max"), "peak_torque_knee": (1.2, "max"
                 "trunk_pitch_per_step": (8.0, "max")}
 #: Targets the built-in walk misses, with the measured figure and the reason (README, "Human motion").
 WALK_MISSES = {
-    "peak_torque_knee": "just over (1.24)",
     "peak_torque_ankle": "the pattern hands the support over at the toe point, 0.21 m ahead of the "
                          "ankle, with about one body weight on it",
-    "knee_swing_peak": "at 0.73 m/s (slow walking swings less)",
-    "knee_stance_min": "the stance knee stays a little flexed",
 }
 
 
@@ -112,9 +112,7 @@ def test_strength_limit_holds_and_binds():
 PUSH_TARGETS = {"trunk_lean_max": (60.0, "max"), "jackknife_max": (25.0, "max"), "hip_flexion_margin": (10.0, "min")}
 #: What the model does not reach, measured, and why (README, "Human effort": the static table).
 PUSH_MISSES = {
-    ("push-250", "jackknife_max"): "the legs' incline swings about +-15 deg over a step while the trunk "
-                                   "holds its lean",
-    **{("push-500", f): "trunk 90 deg, jackknife 79 deg, hip at its limit: standing with the trunk at 60 deg and "
+    **{("push-500", f): "trunk 88 deg, jackknife 74 deg, hip at its limit: standing with the trunk at 60 deg and "
                         "the legs at the ankle's 40 deg limit puts the static ZMP only 11 cm ahead of the heel, "
                         "and a step sweeps the legs +-15 deg about their mean" for f in PUSH_TARGETS},
 }

@@ -160,6 +160,11 @@ def test_span_blocked_gauss_newton_equals_the_dense_product():
         generic = ev.gauss_newton(np.repeat(np.arange(n), k), np.repeat(c, k), *args)
         direct = ev.coordinate_gauss_newton(order, c)
         assert np.abs(direct - generic).max() <= 1e-12 * np.abs(generic).max(), order
+        cw = rng.uniform(0.1, 60.0, k)   # per-coordinate weights (the posture term's): rows weigh c_n cw_k
+        generic = ev.gauss_newton(np.repeat(np.arange(n), k), np.outer(c, cw).ravel(), *args)
+        direct = ev.coordinate_gauss_newton(order, c, cw)
+        assert np.abs(direct - generic).max() <= 1e-12 * np.abs(generic).max(), order
+        assert np.abs(ev.coordinate_gauss_newton(order, c) - generic).max() > 1e-3 * np.abs(generic).max()
     from pipeline.formulation.effort import normalized_torques
     _, dr = normalized_torques(ev)
     n, joints = dr["q"].shape[:2]

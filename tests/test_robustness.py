@@ -59,12 +59,11 @@ NEIGHBOURS = {
     "end target 2.1 m": lambda: _push_500(name="push-500-x2.1", boundary=(
         load_scenario("push-500").boundary[0], replace(load_scenario("push-500").boundary[1], x=2.1))),
     "75 kg body": lambda: _push_500(name="push-500-75kg", mass=75.0),
-    "70 kg body": lambda: _push_500(name="push-500-70kg", mass=70.0),
     "550 N": lambda: _push_500(name="push-550", loads=(AppliedLoad("shoulder", (-550.0, 0.0)),)),
 }
 #: Neighbours that converge but whose replay does not pass yet (none since the 40 deg ankle of issue 12; with 30 deg
-#: the 550 N push and the 75 kg body slipped 3 cm, the ZMP 8-11 cm short of the toe where the support is handed over;
-#: the 70 kg body slid 11 mm, limit 10, with MuJoCo's pyramidal cone at impratio 1, 7 mm with the elliptic one at 10).
+#: the 550 N push and the 75 kg body slipped 3 cm, the ZMP 8-11 cm short of the toe where the support is handed over).
+#: The 70 kg body (0.73 body weights) is at the feasible edge: its own test below.
 REPLAY_FAILS: set[str] = set()
 
 
@@ -82,6 +81,29 @@ def test_push_500s_neighbours_converge_and_validate(label, tmp_path, request):
         request.applymarker(pytest.mark.xfail(strict=True, reason="converges; the replay slips (issue 10 note)"))
     validation = validate_plan(load_plan(tmp_path / "run"))
     assert validation.passed, f"{label}: {validation.failed()}"
+
+
+def test_a_push_at_the_feasible_edge_is_never_a_plan_that_fails_between_its_samples(tmp_path):
+    """push-500 with a 70 kg body: 0.73 body weights, the 80 kg body's 571 N, between the 550 N that converges and
+    the 575 N that does not (README, the range).  With 10 samples per stage the load continuation converged to a
+    plan whose ZMP left the support by 7.6 cm between two samples (its replay slid 12 cm); the prediction now
+    solves it again with 20 samples from there, and that ends infeasible.  Whatever the path, the outcome is a
+    plan that keeps its constraints between the samples and validates, or a solve that says it did not
+    converge and why."""
+    from pipeline.between import between_samples, between_samples_faults
+    from validate.compare import validate_plan
+    from validate.mjcf import write_run
+    from validate.plan import load_plan
+
+    pred = predict(_push_500(name="push-500-70kg", mass=70.0))
+    if pred.result.converged:
+        assert not between_samples_faults(pred.problem, between_samples(pred.problem,
+                                                                         pred.problem.evaluate(pred.result.x)))
+        write_run(pred, tmp_path / "run")
+        validation = validate_plan(load_plan(tmp_path / "run"))
+        assert validation.passed, validation.failed()
+    else:
+        assert pred.result.status.value == "infeasible", pred.result.message
 
 
 def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
@@ -118,20 +140,20 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
     assert first.startswith("the largest load the continuation solved") and "ankle at its upper limit" in first
 
 
-def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(tmp_path):
-    """pickup-250 with a 1.95 m, 80 kg body, on the paper's stages at its ends (``LDS ... LDS``, pickup-250's
-    pattern before its standing stages): the direct solve stalls (the generic guess exceeds the strength at
-    many instants and the limit is on), so does the load continuation's unloaded step; solved without the limit
-    first, then with it from there, it converges within strength and validates.  (With pickup-250's standing
-    ends the same body converges directly: ``test_a_tall_bodys_standing_pickup_converges_directly``.)"""
+def test_a_pickup_that_needs_the_strength_continuation_converges_and_validates(tmp_path):
+    """A short, quick pickup from a campaign (``tests/data/pickup-strength-continuation.yaml``: 73.6 kg, 1.56 m,
+    15.5 kg carried 1.5 m in 1.79 s on the paper's stages, strength limit 1.0): the direct solve stalls (the
+    generic guess exceeds the strength at many instants and the limit is on); solved without the limit first,
+    then with it from there, it converges within strength and validates (measured: 32 + 63, then 57 + 36
+    iterations).  (Until the re-balanced weights of issue 12 this case was pickup-250 with a 1.95 m body on
+    ``LDS`` ends; that one now converges directly.)"""
+    from pathlib import Path
+
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
 
-    base = load_scenario("pickup-250")
-    scenario = replace(base, name="pickup-250-tall", mass=80.0, height=1.95,
-                       pattern=("LDS",) + base.pattern[1:-1] + ("LDS",))
-    pred = predict(scenario)
+    pred = predict(load_scenario(str(Path(__file__).parent / "data" / "pickup-strength-continuation.yaml")))
     assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
     assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
     assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: full",
@@ -142,8 +164,8 @@ def test_a_tall_bodys_pickup_needs_the_strength_continuation_and_then_converges(
 
 
 def test_a_tall_bodys_standing_pickup_converges_directly(tmp_path):
-    """pickup-250 itself (standing stages at its ends) with the 1.95 m body of the test above: measured, 30 + 70
-    iterations, no continuation; it validates."""
+    """pickup-250 itself (standing stages at its ends) with a 1.95 m, 80 kg body: no continuation; it
+    validates."""
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
@@ -175,3 +197,49 @@ def test_a_longer_heavier_pickup_from_rest_converges_and_validates(tmp_path):
     write_run(pred, tmp_path / "run")
     validation = validate_plan(load_plan(tmp_path / "run"))
     assert validation.passed, validation.failed()
+
+
+def test_between_samples_faults_name_each_fault_with_its_numbers():
+    """Each allowance of ``between_samples_faults`` on both sides (the control: a motion within all of them)."""
+    from pipeline.between import between_samples_faults
+    from tests.problems import small_problem
+
+    problem, _ = small_problem()
+    ok = {"zmp_outside_support_m": 0.004, "normal_force_min_bw": 0.2, "friction_ratio_max": 0.99,
+          "stance_height_max_m": 0.0009, "stance_slip_max_mps": 0.009}
+    assert between_samples_faults(problem, ok) == []
+    for key, value, phrase in (("zmp_outside_support_m", 0.076, "leaves the base of support by 7.6 cm"),
+                               ("friction_ratio_max", 1.04, "needs friction 1.04"),
+                               ("normal_force_min_bw", 0.1, "falls to 0.10 body weights"),
+                               ("stance_height_max_m", 0.003, "leaves the ground by 3.0 mm"),
+                               ("stance_slip_max_mps", 0.02, "slides at 0.020 m/s")):
+        faults = between_samples_faults(problem, {**ok, key: value})
+        assert len(faults) == 1 and phrase in faults[0], faults
+
+
+@pytest.mark.parametrize("cured", [True, False])
+def test_a_plan_that_fails_between_its_samples_is_solved_again_with_more(cured, monkeypatch):
+    """The gate of ``predict``: a converged plan with faults between its samples is solved again from itself with
+    twice the samples; taken when that one is clean (``cured``), else the prediction does not converge and says
+    why.  (The faults are imposed here; the 70 kg push above has real ones.)"""
+    import pipeline.between as between
+
+    real = between.between_samples_faults
+    monkeypatch.setattr(between, "between_samples_faults",
+                        lambda pr, dense: real(pr, dense) + (["the ZMP leaves the base of support by 9.9 cm"]
+                                                             if pr.scenario.samples_per_stage < 20 or not cured
+                                                             else []))
+    pred = predict(load_scenario("walk"))
+    names = [p["phase"] for p in pred.phases]
+    assert "20 samples per stage" in names
+    if cured:
+        assert pred.result.converged and pred.scenario.samples_per_stage == 20
+        from pipeline.predict import build_problem
+
+        assert pred.strategy["name"] == "direct, then refined samples"
+        assert len(pred.problem.samples) == len(build_problem(pred.scenario)[0].samples)
+        assert len(pred.problem.samples) > 1.5 * len(build_problem(load_scenario("walk"))[0].samples)
+    else:
+        assert "40 samples per stage" in names and pred.result.status.value == "infeasible"
+        assert pred.result.message.startswith("converged at the samples, but between them the ZMP leaves")
+        assert pred.strategy["load_factor_solved"] is None

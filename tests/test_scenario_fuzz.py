@@ -72,3 +72,27 @@ def test_any_top_level_value_is_refused_cleanly(value):
         parse_scenario(value, "fuzz.yaml")
     except InputError:
         pass
+
+
+def test_posture_coordinate_weights_are_checked_and_merged_over_the_default():
+    """The per-coordinate posture weights: a mapping of coordinate names to numbers >= 0, each error one line
+    naming the field; what a scenario gives is merged over the default (the trunk's 60 stays unless named)."""
+    import pytest
+
+    from pipeline.formulation.options import DEFAULT_POSTURE_COORDINATE_WEIGHTS, options_from
+
+    def parsed(weights):
+        return parse_scenario({**copy.deepcopy(BASE), "formulation": {"posture_coordinate_weights": weights}},
+                              "w.yaml")
+
+    for bad, expected in (({"l_kne": 2.0}, "formulation.posture_coordinate_weights.l_kne: unknown key"),
+                          ({"l_knee": -1.0}, "formulation.posture_coordinate_weights.l_knee"),
+                          ({"l_knee": "x"}, "formulation.posture_coordinate_weights.l_knee: expected a number"),
+                          ([1.0], "formulation.posture_coordinate_weights: expected a mapping")):
+        with pytest.raises(InputError) as err:
+            parsed(bad)
+        assert str(err.value).startswith(f"w.yaml: {expected}") and "\n" not in str(err.value), str(err.value)
+    options = options_from(parsed({"l_knee": 2.0}).formulation)
+    assert options.posture_coordinate_weights == {**DEFAULT_POSTURE_COORDINATE_WEIGHTS, "l_knee": 2.0}
+    assert options_from(parsed({"trunk": 1.0}).formulation).posture_coordinate_weights["trunk"] == 1.0
+    assert options_from({}).posture_coordinate_weights == DEFAULT_POSTURE_COORDINATE_WEIGHTS

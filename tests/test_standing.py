@@ -141,9 +141,11 @@ def test_the_template_feet_are_continuous_and_flat_where_they_stand(pattern):
 @pytest.mark.slow
 def test_a_pickup_that_ends_on_a_standing_stage_ends_standing():
     """pickup-250 stands at the table and at the shelf (``LST ... RSS, LST``): its plan ends upright, the knees
-    within 40 deg of straight and the pelvis within 6 cm of its starting height (measured: 31 / 26 deg, 2.9
-    cm).  The control, the same task ending on a heel-and-toe double support (``... RSS, LDS``, the pattern of
-    before), ends in the split-stance crouch (measured: trailing knee 66 deg, pelvis 12.5 cm low)."""
+    within 30 deg of straight and the pelvis within 3 cm of its starting height (measured: 5 / 21 deg, 1.3
+    cm).  The controls, the same task ending on a heel-and-toe double support (``... RSS, LDS``, the pattern of
+    before): with the weights of before (effort 0.3, centre of mass 0.07, trunk posture 1) it ends in the
+    split-stance crouch (measured: trailing knee 64 deg, pelvis 12.1 cm low); with today's, less deep but
+    still further from standing than the standing ends (measured: 40 deg, 3.7 cm)."""
     from dataclasses import replace
 
     from pipeline.predict import predict
@@ -160,9 +162,15 @@ def test_a_pickup_that_ends_on_a_standing_stage_ends_standing():
     standing = optimized("pickup-250")
     assert standing.result.converged and standing.problem.scenario.pattern[-1] == "LST"
     knees, drop = end_posture(standing)
-    assert knees <= 40.0 and abs(drop) <= 0.06, (knees, drop)
+    assert knees <= 30.0 and abs(drop) <= 0.03, (knees, drop)
     sc = load_scenario("pickup-250")
-    control = predict(replace(sc, pattern=("LDS",) + sc.pattern[1:-1] + ("LDS",)))
+    old = {"effort_weight": 0.3, "com_acceleration_weight": 0.07, "posture_coordinate_weights": {"trunk": 1.0}}
+    paper_ends = replace(sc, pattern=("LDS",) + sc.pattern[1:-1] + ("LDS",))
+    control = predict(paper_ends)
+    assert control.result.converged
+    control_knees, _ = end_posture(control)
+    assert control_knees > knees + 10.0, (control_knees, knees)
+    control = predict(replace(paper_ends, formulation={**sc.formulation, **old}))
     assert control.result.converged
     knees, drop = end_posture(control)
     assert knees > 50.0 and drop > 0.08, (knees, drop)

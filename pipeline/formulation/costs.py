@@ -94,10 +94,16 @@ class ComAccelerationCost(Term):
 
 @register
 class PostureCost(Term):
-    """Distance from a reference motion ``sum_j sum_p w_p ||q(t_jp) - q_ref_jp||^2 dt_j`` [rad^2 s].
+    """Distance from a reference motion ``sum_j sum_p w_p sum_k c_k (q_k(t_jp) - q_ref_jpk)^2 dt_j`` [rad^2 s].
 
     The reference is given per sample (stage, p), so it moves with the stages;
-    the term exists only when the problem has one.
+    the term exists only when the problem has one.  ``c_k`` is coordinate
+    k's relative weight (``Options.posture_coordinate_weights``, 1 where
+    not named): by default the trunk's is 60, which holds the trunk near the
+    template's orientation (upright, or the whole-body lean of a push): people
+    stabilize the head and trunk in locomotion (Pozzo, Berthoz & Lefort,
+    Exp Brain Res 82, 1990), and without it the effort cost pitches the walk's
+    trunk and folds heavy pushes at the hips (README, "Human motion").
     """
 
     name, unit, kind = "posture", "rad^2 s", "cost"
@@ -108,9 +114,16 @@ class PostureCost(Term):
     def applies(cls, problem) -> bool:
         return problem.reference is not None
 
+    def __init__(self, problem) -> None:
+        super().__init__(problem)
+        #: relative weight c_k of each coordinate (``Options.posture_coordinate_weights``; 1 when not named)
+        given = problem.options.posture_coordinate_weights
+        self.coordinate_weight = np.array([float(given.get(name, 1.0)) for name in problem.body.coordinates])
+
     def evaluate(self, ev: Evaluation) -> TermValue:
         diff = ev.q - self.problem.reference
-        return time_integral(ev, (diff ** 2).sum(axis=1), 2.0 * diff)
+        c = self.coordinate_weight
+        return time_integral(ev, (c * diff ** 2).sum(axis=1), 2.0 * c * diff)
 
     def gauss_newton(self, ev: Evaluation) -> np.ndarray:
-        return ev.coordinate_gauss_newton(0, 2.0 * self.problem.samples.weight * ev.dt)
+        return ev.coordinate_gauss_newton(0, 2.0 * self.problem.samples.weight * ev.dt, self.coordinate_weight)

@@ -115,9 +115,11 @@ class Evaluation:
         cols, vals = self.local(rows, gq, gqd, gqdd)
         return np.bincount(cols.ravel(), vals.ravel(), minlength=self.problem.layout.n)
 
-    def coordinate_gauss_newton(self, order: int, weight: np.ndarray) -> np.ndarray:
+    def coordinate_gauss_newton(self, order: int, weight: np.ndarray, coordinate_weight: np.ndarray | None = None
+                                ) -> np.ndarray:
         """``gauss_newton`` for the 13 residuals per sample ``r_nk = q_k(t_n)`` (``order`` 0), ``qd_k`` (1) or
-        ``qdd_k`` (2), with weight ``weight_n`` (n,): the same values, built from the basis directly.
+        ``qdd_k`` (2), with weight ``weight_n c_k`` (``weight`` (n,), ``coordinate_weight`` c (k,), 1 when
+        None): the same values, built from the basis directly.
 
         Such a row touches 4 control-point columns and the end times only, so a sample's block has
         ``w b_i b_j`` on control points of the same coordinate, ``w b_i d_kw`` between a control point and
@@ -129,8 +131,14 @@ class Evaluation:
         d = (self.dq, self.dqd, self.dqdd)[order]                                # (n, k, W)
         pairs = _coordinate_pairs(k, d.shape[2])
         cc = b[:, pairs.i] * b[:, pairs.j]                                       # (n, 10 k)
-        tc = (b[:, None, :, None] * d.transpose(0, 2, 1)[:, :, None, :]).reshape(n, -1)   # (n, W 4 k)
-        tt = np.einsum("nkw,nkv->nwv", d, d)[:, pairs.w1, pairs.w2]              # (n, W (W + 1) / 2)
+        tc = b[:, None, :, None] * d.transpose(0, 2, 1)[:, :, None, :]           # (n, W, 4, k)
+        if coordinate_weight is None:
+            tt = np.einsum("nkw,nkv->nwv", d, d)[:, pairs.w1, pairs.w2]          # (n, W (W + 1) / 2)
+        else:
+            cc = cc * np.tile(coordinate_weight, len(pairs.i) // k)              # columns: coordinate fastest
+            tc = tc * coordinate_weight
+            tt = np.einsum("nkw,nkv,k->nwv", d, d, coordinate_weight)[:, pairs.w1, pairs.w2]
+        tc = tc.reshape(n, -1)
         values = np.concatenate([cc, tc, tt], axis=1) * weight[:, None]
         where = _coordinate_where(self.problem, k, d.shape[2])
         return np.bincount(where, values.ravel(), minlength=len(pattern.rows))

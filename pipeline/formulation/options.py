@@ -9,6 +9,8 @@ if TYPE_CHECKING:
     from pipeline.formulation.term import Term
 
 CONSTRAINT_FORMS = ("per-sample", "integral")
+#: Relative weights of coordinates in the posture term (``PostureCost``; README, "Human motion": measured).
+DEFAULT_POSTURE_COORDINATE_WEIGHTS = {"trunk": 60.0}
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,10 @@ class Options:
         Weight of ``sum ||q - q_ref||^2 dt``, the distance from a reference
         motion (the gait template of the initial guess) at each sample;
         keeps the motion human-like (0 = off; needs a reference).
+    posture_coordinate_weights : dict
+        Relative weight of a coordinate (by name) in the posture term, 1 for
+        those not named; a scenario's mapping is merged over the default
+        ``DEFAULT_POSTURE_COORDINATE_WEIGHTS`` (the trunk at 30).
     weights : dict
         Weights of registered cost terms that have no field here (their
         ``weight_option`` -> weight); absent ones take the term's
@@ -71,10 +77,11 @@ class Options:
     friction_use: float = 0.9
     stability_weight: float = 1.0
     smoothness_weight: float = 1e-5
-    com_acceleration_weight: float = 0.07
-    effort_weight: float = 0.3
+    com_acceleration_weight: float = 1.0
+    effort_weight: float = 1.0
     strength_limit: float = 0.0
     posture_weight: float = 0.1
+    posture_coordinate_weights: dict = field(default_factory=lambda: dict(DEFAULT_POSTURE_COORDINATE_WEIGHTS))
     weights: dict = field(default_factory=dict)
 
     def weight_of(self, term: type[Term]) -> float:
@@ -93,6 +100,7 @@ OPTION_RANGES = {
     "zmp_margin": (float, 0.0, 0.1), "min_normal_force": (float, 0.0, 1.0),
     "clearance": (float, 0.0, 0.1), "friction_use": (float, 0.01, 1.0),
     "strength_limit": (float, 0.0, 10.0),
+    "posture_coordinate_weights": (dict, 0.0, 1e6),
 }
 WEIGHT_RANGE = (float, 0.0, 1e6)
 
@@ -107,5 +115,8 @@ def formulation_keys() -> dict:
 def options_from(formulation: dict) -> Options:
     """``Options`` from a scenario's ``formulation`` mapping (fields by name, other cost weights in ``weights``)."""
     known = {f.name for f in fields(Options)} - {"weights"}
-    return Options(**{k: v for k, v in formulation.items() if k in known},
-                   weights={k: v for k, v in formulation.items() if k not in known})
+    given = {k: v for k, v in formulation.items() if k in known}
+    if "posture_coordinate_weights" in given:
+        given["posture_coordinate_weights"] = {**DEFAULT_POSTURE_COORDINATE_WEIGHTS,
+                                               **given["posture_coordinate_weights"]}
+    return Options(**given, weights={k: v for k, v in formulation.items() if k not in known})

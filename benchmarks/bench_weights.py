@@ -1,0 +1,54 @@
+"""Benchmark of the cost weights' price in solve time: each built-in with today's defaults against the weights
+of before issue 12's re-balance (effort 0.3, centre-of-mass acceleration 0.07, the trunk's posture weight 1).
+
+For each scenario, runs ``predict`` ``--repeats`` times with each, alternating (so that the machine's drift
+falls on both alike), and prints the median wall time, iterations, cost and the ratio now / before.  Both use
+the same code (the between-samples gate and all); only the weights differ.
+
+Run: ``python benchmarks/bench_weights.py`` (about 2 minutes), or ``--scenarios walk --repeats 5``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from dataclasses import replace
+
+from pipeline.predict import predict
+from pipeline.scenario import builtin_names, load_scenario
+
+#: The weights of before the re-balance (README, "Human motion": the weights, by measurement).
+BEFORE = {"effort_weight": 0.3, "com_acceleration_weight": 0.07, "posture_coordinate_weights": {"trunk": 1.0}}
+
+
+def _run(scenario) -> tuple[float, int, float, str]:
+    t0 = time.perf_counter()
+    pred = predict(scenario)
+    return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="*", default=builtin_names())
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    print(f"{'scenario':12s} {'weights':8s} {'median s':>9s} {'iter':>5s} {'cost':>9s} status")
+    for name in args.scenarios:
+        now = load_scenario(name)
+        before = replace(now, formulation={**now.formulation, **BEFORE})
+        runs = {"now": [], "before": []}
+        for _ in range(args.repeats):
+            for label, sc in (("before", before), ("now", now)):
+                runs[label].append(_run(sc))
+        medians = {}
+        for label in ("before", "now"):
+            times = [r[0] for r in runs[label]]
+            medians[label] = statistics.median(times)
+            _, it, cost, status = runs[label][-1]
+            print(f"{name:12s} {label:8s} {medians[label]:9.2f} {it:5d} {cost:9.4f} {status}")
+        print(f"{name:12s} ratio now / before: {medians['now'] / medians['before']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
