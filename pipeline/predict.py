@@ -323,10 +323,13 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
         phases, offset = [_phase("warm-start", warm)], warm.iterations
         if warm.converged or warm.status.value in STOPPED:
             strategy = {"name": "warm-start", "load_factor_solved": 1.0 if warm.converged else None}
-            sc, pr, warm, strategy = _between_samples_gate(scenario, problem, template, warm, phases, strategy,
-                                                           backend, iterations, tolerance, log, deadline)
-            return Prediction(sc, pr, template, given, warm, problem.violations(given),
-                              time.perf_counter() - begin, backend, checks, phases, strategy)
+            sc, pr, gated, strategy = _between_samples_gate(scenario, problem, template, warm, phases, strategy,
+                                                            backend, iterations, tolerance, log, deadline)
+            if gated.converged or gated.status.value in STOPPED:
+                return Prediction(sc, pr, template, given, gated, pr.violations(given),
+                                  time.perf_counter() - begin, backend, checks, phases, strategy)
+            # rejected between its samples: on from the generic guess, as when the warm start does not converge
+            warm, offset = gated, gated.iterations
     initial_violations = problem.violations(x0)
     result, direct, kinematic = _direct(problem, x0, backend, iterations, tolerance, log, offset, deadline)
     phases += direct
@@ -393,39 +396,45 @@ def _between_samples_gate(scenario: Scenario, problem: Problem, template: Templa
     them (the replay then fails).  Such a plan is solved again from itself
     with ``REFINE_FACTOR`` times the samples (phase ``"<n> samples per
     stage"``; the scenario and problem returned are the refined ones).  When
-    the faults remain after ``REFINE_STEPS`` refinements, or a refined solve
-    does not converge, the result is not converged: status ``infeasible``
-    (or the refined solve's own), the message naming what happens between
-    the samples, with its numbers.  A plan without faults returns unchanged.
+    the faults remain after ``REFINE_STEPS`` refinements, the status is
+    ``infeasible``; when a refined solve does not converge, its own status
+    (``infeasible``, ``iteration_limit``, ``timeout``, ...); either way the
+    message names what happens between the samples, with its numbers, and
+    ``strategy`` records the samples per stage used and requested.  A plan
+    without faults returns unchanged.
     """
     if not result.converged:
         return scenario, problem, result, strategy
     faults = between.between_samples_faults(problem, between.between_samples(problem, problem.evaluate(result.x)))
     sc, pr, res = scenario, problem, result
+    faulty_with = pr.samples.per_stage                  # the samples per stage of the last converged plan
     for _ in range(REFINE_STEPS):
-        n = min(100, sc.samples_per_stage * REFINE_FACTOR)
-        if not faults or n == sc.samples_per_stage:
+        n = min(100, pr.samples.per_stage * REFINE_FACTOR)   # of the samples used (a multiple of the spans)
+        if not faults or n <= pr.samples.per_stage:
             break
         sc = replace(sc, samples_per_stage=n)
         bare = Problem(sc, pr.body, pr.options)
         pr = Problem(sc, pr.body, pr.options, reference=reference_poses(template, bare.samples))
         again = solve(pr, np.clip(res.x, *pr.bounds()), backend=backend, max_iterations=iterations,
                       tolerance=tolerance, log=_shifted(log, res.iterations), deadline=deadline)
-        phases.append(_phase(f"{n} samples per stage", again))
+        phases.append(_phase(f"{pr.samples.per_stage} samples per stage", again))
         res = replace(again, iterations=res.iterations + again.iterations,
-                      evaluations=res.evaluations + again.evaluations)
+                      evaluations=res.evaluations + again.evaluations,
+                      wall_time_s=res.wall_time_s + again.wall_time_s)
         if not res.converged:
             break
+        faulty_with = pr.samples.per_stage
         faults = between.between_samples_faults(pr, between.between_samples(pr, pr.evaluate(res.x)))
     if pr is not problem:
         strategy = {**strategy, "name": f"{strategy['name']}, then refined samples",
-                    "samples_per_stage": sc.samples_per_stage}
+                    "samples_per_stage": pr.samples.per_stage,
+                    "samples_per_stage_requested": scenario.samples_per_stage}
     if res.converged and faults:
         res = replace(res, status=Status.INFEASIBLE,
                       message=f"converged at the samples, but between them {'; '.join(faults)} "
-                              f"(with {sc.samples_per_stage} samples per stage)")
+                              f"(with {faulty_with} samples per stage)")
     elif not res.converged:
-        res = replace(res, message=f"{res.message}; the plan converged with {scenario.samples_per_stage} samples "
+        res = replace(res, message=f"{res.message}; the plan converged with {faulty_with} samples "
                                    f"per stage but between them {'; '.join(faults)}")
     if not res.converged:
         strategy = {**strategy, "load_factor_solved": None}

@@ -87,7 +87,8 @@ def test_a_push_at_the_feasible_edge_is_never_a_plan_that_fails_between_its_samp
     """push-500 with a 70 kg body: 0.73 body weights, the 80 kg body's 571 N, between the 550 N that converges and
     the 575 N that does not (README, the range).  With 10 samples per stage the load continuation converged to a
     plan whose ZMP left the support by 7.6 cm between two samples (its replay slid 12 cm); the prediction now
-    solves it again with 20 samples from there, and that ends infeasible.  Whatever the path, the outcome is a
+    solves it again with 24 samples (twice the 12 used) from there, and that ends
+    infeasible.  Whatever the path, the outcome is a
     plan that keeps its constraints between the samples and validates, or a solve that says it did not
     converge and why."""
     from pipeline.between import between_samples, between_samples_faults
@@ -102,8 +103,10 @@ def test_a_push_at_the_feasible_edge_is_never_a_plan_that_fails_between_its_samp
         write_run(pred, tmp_path / "run")
         validation = validate_plan(load_plan(tmp_path / "run"))
         assert validation.passed, validation.failed()
-    else:
+    else:        # measured: the gate refused the continuation's plan, and the refined solve ended infeasible
         assert pred.result.status.value == "infeasible", pred.result.message
+        assert "24 samples per stage" in [p["phase"] for p in pred.phases]
+        assert "between them the ZMP leaves the base of support" in pred.result.message, pred.result.message
 
 
 def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
@@ -220,7 +223,7 @@ def test_between_samples_faults_name_each_fault_with_its_numbers():
 @pytest.mark.parametrize("cured", [True, False])
 def test_a_plan_that_fails_between_its_samples_is_solved_again_with_more(cured, monkeypatch):
     """The gate of ``predict``: a converged plan with faults between its samples is solved again from itself with
-    twice the samples; taken when that one is clean (``cured``), else the prediction does not converge and says
+    twice the samples used; taken when that one is clean (``cured``), else the prediction does not converge and says
     why.  (The faults are imposed here; the 70 kg push above has real ones.)"""
     import pipeline.between as between
 
@@ -231,15 +234,17 @@ def test_a_plan_that_fails_between_its_samples_is_solved_again_with_more(cured, 
                                                              else []))
     pred = predict(load_scenario("walk"))
     names = [p["phase"] for p in pred.phases]
-    assert "20 samples per stage" in names
+    assert "24 samples per stage" in names         # twice the 12 used for the 10 asked (3 spans per stage)
     if cured:
-        assert pred.result.converged and pred.scenario.samples_per_stage == 20
+        assert pred.result.converged and pred.scenario.samples_per_stage == 24
+        assert pred.strategy["samples_per_stage"] == 24 and pred.strategy["samples_per_stage_requested"] == 10
         from pipeline.predict import build_problem
 
         assert pred.strategy["name"] == "direct, then refined samples"
         assert len(pred.problem.samples) == len(build_problem(pred.scenario)[0].samples)
         assert len(pred.problem.samples) > 1.5 * len(build_problem(load_scenario("walk"))[0].samples)
     else:
-        assert "40 samples per stage" in names and pred.result.status.value == "infeasible"
+        assert "48 samples per stage" in names and pred.result.status.value == "infeasible"
         assert pred.result.message.startswith("converged at the samples, but between them the ZMP leaves")
+        assert pred.result.message.endswith("(with 48 samples per stage)")
         assert pred.strategy["load_factor_solved"] is None

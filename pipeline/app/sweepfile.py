@@ -224,8 +224,9 @@ def _point(r: Reader, index: int, values: dict, position: tuple, base_doc: Any, 
 
 
 #: Bumped whenever a change alters the result of an unchanged point, so that a resumed sweep does not mix
-#: rows of the old code with the new (2: the replay's elliptic friction cone, the continuation's halfway steps).
-POINT_KEY_VERSION = 2
+#: rows of the old code with the new (2: the replay's elliptic friction cone, the continuation's halfway steps;
+#: 3: the re-balanced cost weights, the between-samples gate, the force filter after the settling window).
+POINT_KEY_VERSION = 3
 
 
 def point_key(scenario: Scenario, options: dict) -> str:

@@ -60,7 +60,7 @@ class Options:
     posture_coordinate_weights : dict
         Relative weight of a coordinate (by name) in the posture term, 1 for
         those not named; a scenario's mapping is merged over the default
-        ``DEFAULT_POSTURE_COORDINATE_WEIGHTS`` (the trunk at 30).
+        ``DEFAULT_POSTURE_COORDINATE_WEIGHTS`` (the trunk at 60).
     weights : dict
         Weights of registered cost terms that have no field here (their
         ``weight_option`` -> weight); absent ones take the term's
