@@ -248,3 +248,26 @@ def test_a_plan_that_fails_between_its_samples_is_solved_again_with_more(cured, 
         assert pred.result.message.startswith("converged at the samples, but between them the ZMP leaves")
         assert pred.result.message.endswith("(with 48 samples per stage)")
         assert pred.strategy["load_factor_solved"] is None
+
+
+def test_a_warm_start_refused_between_its_samples_goes_on_from_the_generic_guess(monkeypatch):
+    """A sweep's warm start whose plan the gate refuses at every refinement (faults imposed on the first three
+    checks: 12, 24 and 48 samples per stage) is not the answer: the prediction goes on from the generic guess
+    (strategy ``warm-start, then direct``), whose plan passes."""
+    import pipeline.between as between
+
+    base = optimized("walk")
+    ctrl, durations = base.problem.layout.split(base.result.x)
+    real, calls = between.between_samples_faults, []
+
+    def faults(pr, dense):
+        calls.append(pr.samples.per_stage)
+        return real(pr, dense) + (["the ZMP leaves the base of support by 9.9 cm"] if len(calls) <= 3 else [])
+
+    monkeypatch.setattr(between, "between_samples_faults", faults)
+    pred = predict(load_scenario("walk"), start=(ctrl, durations))
+    names = [p["phase"] for p in pred.phases]
+    assert calls == [12, 24, 48, 12]
+    assert names[:3] == ["warm-start", "24 samples per stage", "48 samples per stage"] and names[3] == "kinematic"
+    assert pred.result.converged and pred.strategy["name"] == "warm-start, then direct"
+    assert pred.scenario.samples_per_stage == 10
