@@ -163,7 +163,7 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     (down to ``CONTINUATION_MIN_STEP``), after every success it grows by half
     again; a step that would reach a factor that failed before goes halfway
     to it instead (while more than two smallest steps away: each failed
-    attempt costs the stall rule's 60 iterations, and push-600 retried the
+    attempt costs the stall rule's 100 iterations, and push-600 retried the
     whole load three times), for at most ``CONTINUATION_MAX_STEPS`` steps and
     ``CONTINUATION_MAX_ITERATIONS`` iterations.  Every later step solves the
     full problem with the scaled loads and slope and the scenario's own

@@ -111,7 +111,11 @@ class _Scaled:
 
 #: Stall rule: stop as infeasible when, after ``STALL_WINDOW`` iterations, the scaled violation is still
 #: above ``STALL_VIOLATION`` and its best value over the last window is not half the best before it.
-STALL_WINDOW = 60
+#: 100, not 60: pickup-250 without its strength limit, under the effort weight 1.0, starts its full phase 2000 x
+#: its tolerance off, wanders up to 7e4 x and reaches half its early best only 75 iterations in, then converges
+#: (122 iterations); with 60 it was declared infeasible, and so was every step of the load continuation.  The
+#: price: a hopeless solve stops 40 iterations later (push-600's verdict 28 s instead of 20).
+STALL_WINDOW = 100
 STALL_VIOLATION = 100.0
 
 
