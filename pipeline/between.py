@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.formulation.options import Options
+
 #: Grid of the between-samples check [s].
 DENSE_STEP_S = 0.001
 
@@ -74,10 +76,11 @@ def between_samples_faults(problem, dense: dict) -> list[str]:
     floor = DENSE_NORMAL_FLOOR_SHARE * o.min_normal_force
     if dense["normal_force_min_bw"] < floor or dense["normal_force_min_bw"] <= 0.0:
         faults.append(f"the normal force falls to {dense['normal_force_min_bw']:.2f} body weights")
-    height = DENSE_STANCE_MULTIPLE * max(o.stance_tolerance, 5e-4)
+    # a tolerance of 0 (an equality) allows the default's multiple
+    height = DENSE_STANCE_MULTIPLE * max(o.stance_tolerance, Options.stance_tolerance)
     if dense["stance_height_max_m"] > height:
         faults.append(f"a stance point leaves the ground by {1000 * dense['stance_height_max_m']:.1f} mm")
-    slip = DENSE_STANCE_MULTIPLE * max(o.slip_tolerance, 5e-3)
+    slip = DENSE_STANCE_MULTIPLE * max(o.slip_tolerance, Options.slip_tolerance)
     if dense["stance_slip_max_mps"] > slip:
         faults.append(f"a stance point slides at {dense['stance_slip_max_mps']:.3f} m/s")
     return faults

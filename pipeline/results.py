@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import platform
 from dataclasses import asdict
 from importlib import metadata
@@ -173,9 +174,8 @@ def binding_limits(problem, x: np.ndarray) -> list[str]:
     out = []
     _, durations = problem.layout.split(x)
     bounds = problem.scenario.duration_bounds
-    for kind, side, index in (("SS", "shortest", 0), ("SS", "longest", 1), ("DS", "shortest", 0),
-                              ("DS", "longest", 1), ("ST", "shortest", 0), ("ST", "longest", 1)):
-        if kind not in bounds:
+    for kind, (side, index) in itertools.product(("SS", "DS", "ST"), (("shortest", 0), ("longest", 1))):
+        if kind not in bounds:            # a scenario read back from a result file of before standing stages
             continue
         limit = bounds[kind][index]
         at = [j for j, st in enumerate(problem.stages) if st.support == kind and abs(durations[j] - limit) < 1e-3]
