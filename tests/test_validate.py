@@ -329,8 +329,9 @@ def test_the_contacts_first_impulse_does_not_ring_into_the_filtered_cop(with_sta
     """A replay's first milliseconds, shaped as a stand-walk-stand replay's (its normal force and raw CoP at
     13 instants, then 785 N at -0.18 m): a 4200 N impulse as the soft contacts settle, the raw CoP swinging
     over 25 cm.  Filtered from after the settling window the CoP follows the raw one from there on; filtered
-    from the start (the control, as before) the impulse's ringing carries the CoP about 6 cm off after the
-    window (on that replay, where the ringing took the filtered normal force down to 44 N: 1.1 m)."""
+    from the start (the control, as before) the impulse's ringing carries the CoP 8 mm off after the window
+    (6 cm with the start reflected about its first sample, SciPy's padding; on that replay, where the ringing
+    took the filtered normal force down to 44 N: 1.1 m)."""
     from types import SimpleNamespace
 
     import validate.compare as compare
@@ -343,4 +344,31 @@ def test_the_contacts_first_impulse_does_not_ring_into_the_filtered_cop(with_sta
     rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
     _, filtered = compare.filtered_force(rec, settle_s=0.0 if with_start else compare.SETTLE_S)
     off = np.abs(filtered - cop)[t > compare.SETTLE_S].max()
-    assert (off > 0.04) if with_start else (off < 0.001), off
+    assert (off > 0.005) if with_start else (off < 0.001), off
+
+
+@pytest.mark.parametrize("first_sample_pivot", [False, True])
+def test_a_contact_lost_at_the_settling_windows_end_does_not_shift_the_filtered_cop(first_sample_pivot,
+                                                                                     monkeypatch):
+    """A replay's start shaped as a climb's down a 0.16 rad slope (68.9 kg): one foot's contacts lost from 19.0
+    to 20.3 ms, the normal force 0.11 body weights there and 1.09 after, the raw CoP at -0.53 m there and at
+    -0.27 m after.  The filtered record starts inside the loss; reflected about the median of its first 5 ms
+    its CoP stays within 1 cm of the raw one from 21 ms on; reflected about its first sample (the control,
+    SciPy's odd padding) the reflection is a two-body-weight step and the CoP is off by more than 10 cm (on
+    that replay 26 cm, failing ``cop_zmp_max_m``)."""
+    from types import SimpleNamespace
+
+    import validate.compare as compare
+
+    dt = 2.5e-4
+    if first_sample_pivot:
+        monkeypatch.setattr(compare, "START_PIVOT_S", dt)
+    t = np.arange(0.0, 1.0, dt)
+    lost = (t >= 0.019) & (t < 0.0203)
+    weight = 68.9 * 9.81
+    fz = np.where(lost, 0.11, 1.09 - 0.1 * np.clip(t - 0.0203, 0.0, None)) * weight
+    cop = np.where(lost, -0.532, -0.272 + 0.05 * np.sin(2 * np.pi * t))
+    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    _, filtered = compare.filtered_force(rec)
+    off = np.abs(filtered - cop)[t > 0.021].max()
+    assert (off > 0.1) if first_sample_pivot else (off < 0.01), off
