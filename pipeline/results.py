@@ -266,7 +266,7 @@ def write_results(prediction, out_dir) -> dict:
         "iterations": res.iterations,
         "evaluations": res.evaluations,
         "wall_time_s": prediction.wall_time_s,
-        "solve_time_s": res.wall_time_s,
+        "solve_time_s": sum(p["wall_time_s"] for p in prediction.phases),   # every solve (phase 1 too)
         "backend": prediction.backend,
         "phases": prediction.phases,
         "strategy": prediction.strategy,
