@@ -96,3 +96,27 @@ def test_posture_coordinate_weights_are_checked_and_merged_over_the_default():
     assert options.posture_coordinate_weights == {**DEFAULT_POSTURE_COORDINATE_WEIGHTS, "l_knee": 2.0}
     assert options_from(parsed({"trunk": 1.0}).formulation).posture_coordinate_weights["trunk"] == 1.0
     assert options_from({}).posture_coordinate_weights == DEFAULT_POSTURE_COORDINATE_WEIGHTS
+
+
+def test_targets_behind_the_start_are_an_input_error_before_any_solve(tmp_path, capsys):
+    """A forward stepping pattern cannot walk backward: end targets behind the start ones (the push's left toe
+    from 0 to -2 m) are exit 2 with one line naming the file and ``boundary``, before the problem is solved;
+    the same push 0.4 m forward (steps of 0.1 m, shorter than a foot but forward) builds its problem."""
+    from pipeline.cli import main
+    from pipeline.predict import build_problem
+
+    def with_end(x):
+        doc = copy.deepcopy(BASE)
+        for bc in doc["boundary"]:
+            if bc["at"] == "end":
+                bc["x"] = x
+        path = tmp_path / f"end{x}.yaml"
+        path.write_text(yaml.safe_dump(doc))
+        return path
+
+    assert main(["optimize", str(with_end(-2.0)), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "end-2.0.yaml: boundary:" in err and "backward" in err, err
+    assert not (tmp_path / "out" / "result.json").exists()
+    from pipeline.scenario import load_scenario
+    build_problem(load_scenario(str(with_end(0.4))))           # the control: forward, however short
