@@ -362,7 +362,7 @@ def test_a_contact_lost_at_the_settling_windows_end_does_not_shift_the_filtered_
 
     dt = 2.5e-4
     if first_sample_pivot:
-        monkeypatch.setattr(compare, "START_PIVOT_S", dt)
+        monkeypatch.setattr(compare, "EDGE_PIVOT_S", dt)
     t = np.arange(0.0, 1.0, dt)
     lost = (t >= 0.019) & (t < 0.0203)
     weight = 68.9 * 9.81
@@ -372,3 +372,29 @@ def test_a_contact_lost_at_the_settling_windows_end_does_not_shift_the_filtered_
     _, filtered = compare.filtered_force(rec)
     off = np.abs(filtered - cop)[t > 0.021].max()
     assert (off > 0.1) if first_sample_pivot else (off < 0.01), off
+
+
+@pytest.mark.parametrize("last_sample_pivot", [False, True])
+def test_a_contact_lost_at_the_last_instant_does_not_shift_the_filtered_cop(last_sample_pivot, monkeypatch):
+    """A replay's end shaped as a 430 N push's (98.3 kg): about one body weight at the CoP 1.35 m, and at its
+    last sample only the contacts lost, 0.06 body weights at 1.63 m.  Reflected about the median of its last
+    5 ms the filtered CoP stays within 1 cm of the raw one over its last 10 ms but that sample; reflected
+    about the last sample (the control, SciPy's odd padding) it is off by more than 10 cm there (on that
+    replay 28 cm, failing ``cop_zmp_max_m``)."""
+    from types import SimpleNamespace
+
+    import validate.compare as compare
+
+    dt = 2.5e-4
+    if last_sample_pivot:
+        monkeypatch.setattr(compare, "EDGE_PIVOT_S", dt)
+    t = np.arange(0.0, 2.53 + dt / 2, dt)
+    weight = 98.3 * 9.81
+    fz = (0.98 + 0.02 * np.sin(2 * np.pi * 3 * t)) * weight
+    cop = 1.35 + 0.02 * np.sin(2 * np.pi * t)
+    fz[-1], cop[-1] = 0.057 * weight, 1.6305
+    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    _, filtered = compare.filtered_force(rec)
+    near_end = (t > t[-1] - 0.01) & (t < t[-1] - dt / 2)
+    off = np.abs(filtered - cop)[near_end].max()
+    assert (off > 0.1) if last_sample_pivot else (off < 0.01), off

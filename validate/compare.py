@@ -32,9 +32,9 @@ FILTER_PAD_PERIODS = 3.0
 #: The replay starts with unloaded soft contacts, which take a few milliseconds to reach the planned
 #: load; the CoP, force and friction measures skip this settling window [s].
 SETTLE_S = 0.02
-#: The filtered record's start is reflected about the median of its first samples over this span [s]
+#: The filtered record's ends are reflected about the median of their samples over this span [s]
 #: (``_zero_phase``): a contact lost for a few milliseconds there does not shift the whole reflection.
-START_PIVOT_S = 0.005
+EDGE_PIVOT_S = 0.005
 
 
 @dataclass
@@ -84,8 +84,8 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle
     returned.  The soft contacts' first milliseconds carry an impulse of several body weights (a replay from
     rest: 4200 N at 0.8 ms); filtered with the rest, its ringing drove the filtered normal force through
     zero past the window, and the CoP formed from it 1.1 m off the raw one, which followed the plan within
-    1 cm.  The filtered record's start is padded by its point reflection about the median of its first
-    ``START_PIVOT_S`` (``_zero_phase``), not about its first value: the contacts may still bounce there.
+    1 cm.  The filtered record's ends are padded by their point reflection about the median of their
+    ``EDGE_PIVOT_S`` (``_zero_phase``), not about the first and last values: a contact may bounce there.
     """
     from scipy.signal import butter
 
@@ -95,7 +95,7 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle
     dt = float(rec.t[1] - rec.t[0])
     b, a = butter(4, cutoff_hz, fs=1.0 / dt)
     pad = min(int(round(FILTER_PAD_PERIODS / (cutoff_hz * dt))), len(rec.t) - start - 2)
-    pivot = max(1, int(round(START_PIVOT_S / dt)))
+    pivot = max(1, int(round(EDGE_PIVOT_S / dt)))
     grf = _zero_phase(b, a, rec.grf[start:], pad, pivot)
     moment = _zero_phase(b, a, rec.cop_moment[start:], pad, pivot)
     grf = np.vstack([rec.grf[:start], grf])
@@ -105,18 +105,20 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle
 
 
 def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
-    """``scipy.signal.filtfilt`` of ``x`` along axis 0, its ends extended by ``pad`` samples of point reflection:
-    about the median of the first ``pivot`` samples at the start, about the last sample at the end.
+    """``scipy.signal.filtfilt`` of ``x`` along axis 0, its ends extended by ``pad`` samples of point reflection
+    about the median of the first (last) ``pivot`` samples.
 
-    SciPy's odd padding reflects about the first sample itself.  A replay of a climb down a 0.16 rad slope
-    lost one foot's contacts from 19.0 to 20.3 ms, just past the settling window: its first filtered normal
-    force was 0.11 body weights where the rest carried 1.09, the reflection about it was a step of two body
-    weights into the record, and the filtered CoP stayed up to 26 cm off the raw one for the next 10 ms.
+    SciPy's odd padding reflects about the first (last) sample itself.  A replay of a climb down a 0.16 rad
+    slope lost one foot's contacts from 19.0 to 20.3 ms, just past the settling window: its first filtered
+    normal force was 0.11 body weights where the rest carried 1.09, the reflection about it was a step of two
+    body weights into the record, and the filtered CoP stayed up to 26 cm off the raw one for the next 10 ms.
+    A 430 N push's replay lost its contacts for its last sample only (0.06 body weights): reflected about
+    it, the filtered CoP ended 28 cm off.
     """
     from scipy.signal import filtfilt
 
     head = 2.0 * np.median(x[:pivot], axis=0) - x[pad:0:-1]
-    tail = 2.0 * x[-1] - x[-2:-pad - 2:-1]
+    tail = 2.0 * np.median(x[-pivot:], axis=0) - x[-2:-pad - 2:-1]
     return filtfilt(b, a, np.concatenate([head, x, tail]), axis=0, padtype=None)[pad:pad + len(x)]
 
 
