@@ -42,8 +42,8 @@ from scipy.linalg import solve_banded
 from scipy.optimize import brentq
 
 from pipeline.body import Body
-from pipeline.errors import InputError
 from pipeline.bspline import basis_samples, fit_control_points
+from pipeline.errors import InputError
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.limbs import Geometry, foot_motion, rot, two_links
