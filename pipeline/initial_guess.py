@@ -236,16 +236,13 @@ class Template:
                 weight = 0.5
             rows.append(weight * np.array([a, b]))
             rhs.append(weight * (bc.x - c))
-        steps = any(abs(r[1]) > 1e-9 for r in rows)            # do the targets say anything about the step?
         rows += [np.array([0.0, 0.05]), np.array([0.01, 0.0])]
         rhs += [0.05 * NOMINAL_STEP * self.body.height, 0.0]
         sol, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
         self.origin, self.step = float(sol[0]), float(sol[1])
-        if steps and self.step < 0.0:
-            raise InputError(self.scenario.source, "boundary",
-                             f"the targets ask for steps of {self.step:.2f} m, backward; the stepping pattern walks "
-                             "forward (each foot lands ahead of the other), so the end targets must lie ahead of "
-                             "the start's (+x)")
+        if self.step < 0.0 and any(abs(r[1]) > 1e-9 for r in rows[:-2]):   # the targets fix the step: backward
+            raise InputError(self.scenario.source, "boundary", f"the targets ask for steps of {self.step:.2f} m, "
+                             "backward; the pattern walks forward: the end targets must lie ahead (+x) of the start's")
 
     # --- whole body ---------------------------------------------------------------------
     def _pelvis_heights(self, x_pelvis: np.ndarray, t: np.ndarray) -> np.ndarray:
