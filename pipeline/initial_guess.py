@@ -43,12 +43,11 @@ from scipy.optimize import brentq
 
 from pipeline.body import Body
 from pipeline.bspline import basis_samples, fit_control_points
-from pipeline.errors import InputError
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
 from pipeline.limbs import Geometry, foot_motion, rot, two_links
 from pipeline.scenario import Scenario
-from pipeline.stepping import FOOT_OF, footsteps, hands_over, stages
+from pipeline.stepping import FOOT_OF, footsteps, hands_over, require_forward, stages
 from pipeline.zmp import ZMPModel
 
 #: Template parameters (documented in the README).
@@ -236,13 +235,11 @@ class Template:
                 weight = 0.5
             rows.append(weight * np.array([a, b]))
             rhs.append(weight * (bc.x - c))
+        require_forward(self.scenario.source, self.stages, rows, rhs)
         rows += [np.array([0.0, 0.05]), np.array([0.01, 0.0])]
         rhs += [0.05 * NOMINAL_STEP * self.body.height, 0.0]
         sol, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
         self.origin, self.step = float(sol[0]), float(sol[1])
-        if self.step < 0.0 and any(abs(r[1]) > 1e-9 for r in rows[:-2]):   # the targets fix the step: backward
-            raise InputError(self.scenario.source, "boundary", f"the targets ask for steps of {self.step:.2f} m, "
-                             "backward; the pattern walks forward: the end targets must lie ahead (+x) of the start's")
 
     # --- whole body ---------------------------------------------------------------------
     def _pelvis_heights(self, x_pelvis: np.ndarray, t: np.ndarray) -> np.ndarray:

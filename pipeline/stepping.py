@@ -18,6 +18,10 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import numpy as np
+
+from pipeline.errors import InputError
+
 #: stage type -> (points on the ground, trailing point, leading point); LH = left heel etc.
 STAGES = {
     "LDS": (("LH", "RT"), "RT", "LH"),
@@ -146,3 +150,22 @@ def footsteps(pattern) -> tuple[Footstep, ...]:
 
     ordered = sorted(spans, key=rank)
     return tuple(Footstep(f, a, b, i) for i, (f, a, b) in enumerate(ordered))
+
+
+def require_forward(source: str, stage_list, rows: np.ndarray, rhs: np.ndarray) -> None:
+    """Refuse boundary targets that ask a walking pattern to step backward or in place (``InputError``).
+
+    ``rows`` (k, 2) and ``rhs`` (k,): the targets' equations ``rows @ (origin, step) = rhs`` in the origin and
+    common step length [m] of the pattern's footsteps (``initial_guess.Template``).  Where they fix both (rank
+    2) and the pattern has a double support, whose leading heel lies ahead of the trailing toe only when each
+    foot lands ahead of the other, a step of 0 or less cannot be walked.  Targets that leave the step free (an
+    end target alone) or a pattern of standing stages only (the feet side by side) are not judged.
+    """
+    rows, rhs = np.asarray(rows, float).reshape(-1, 2), np.asarray(rhs, float)
+    if not any(st.support == "DS" for st in stage_list) or np.linalg.matrix_rank(rows) < 2:
+        return
+    step = float(np.linalg.lstsq(rows, rhs, rcond=None)[0][1])
+    if step <= 0.0:
+        raise InputError(source, "boundary", f"the targets ask for steps of {step:.2f} m, backward or in place; "
+                         "the pattern's double supports need each foot to land ahead of the other: the end targets "
+                         "must lie ahead (+x) of the start's")

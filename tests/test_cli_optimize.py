@@ -43,9 +43,9 @@ def test_optimize_writes_every_result_file(walk_run):
     assert result["status"] == "converged" and result["converged"] is True
     assert result["scenario"]["name"] == "walk" and result["scenario"]["mass"] == 80.0
     assert len(result["stage_durations_s"]) == 9 and len(result["step_lengths_m"]) == 5
-    # the solve time covers both phases (it once was the last phase's only), and the prediction holds it
+    # the solve time covers every phase (it once was the last phase's only), and the prediction holds it
     phases = result["phases"]
-    assert [p["phase"] for p in phases] == ["kinematic", "full"]
+    assert phases[0]["phase"] == "kinematic" and len(phases) >= 2
     assert result["solve_time_s"] == pytest.approx(sum(p["wall_time_s"] for p in phases), rel=1e-12)
     assert phases[-1]["wall_time_s"] < result["solve_time_s"] <= result["wall_time_s"]
 

@@ -101,7 +101,8 @@ def test_posture_coordinate_weights_are_checked_and_merged_over_the_default():
 def test_targets_behind_the_start_are_an_input_error_before_any_solve(tmp_path, capsys):
     """A forward stepping pattern cannot walk backward: end targets behind the start ones (the push's left toe
     from 0 to -2 m) are exit 2 with one line naming the file and ``boundary``, before the problem is solved;
-    the same push 0.4 m forward (steps of 0.1 m, shorter than a foot but forward) builds its problem."""
+    the same push 0.4 m forward (steps of 0.1 m: whether it can be solved is not asked here) builds its
+    problem."""
     from pipeline.cli import main
     from pipeline.predict import build_problem
 
@@ -120,3 +121,24 @@ def test_targets_behind_the_start_are_an_input_error_before_any_solve(tmp_path, 
     assert not (tmp_path / "out" / "result.json").exists()
     from pipeline.scenario import load_scenario
     build_problem(load_scenario(str(with_end(0.4))))           # the control: forward, however short
+
+
+def test_only_targets_that_fix_a_walking_step_at_0_or_less_are_refused():
+    """``require_forward`` judges the targets' own step (no prior) where they fix it, on patterns that walk:
+    backward (-0.5 m) and in place (0 m) are refused; forward is not, nor targets that leave the step free (an
+    end target alone, whatever its sign), nor a standing pattern whose feet stand 1 cm apart the other way."""
+    import numpy as np
+    import pytest
+
+    from pipeline.stepping import require_forward, stages
+
+    walk, stand = stages(["LDS", "LSS", "RDS", "RSS", "LDS"]), stages(["LST"])
+    start_end = np.array([[1.0, 0.0], [1.0, 4.0]])          # a toe at the start and 4 steps later
+    for x_end, refused in ((-2.0, True), (0.0, True), (2.0, False)):
+        if refused:
+            with pytest.raises(InputError, match="boundary: the targets ask for steps of"):
+                require_forward("w.yaml", walk, start_end, np.array([0.0, x_end]))
+        else:
+            require_forward("w.yaml", walk, start_end, np.array([0.0, x_end]))
+    require_forward("w.yaml", walk, np.array([[1.0, 4.0]]), np.array([-3.0]))          # step left free
+    require_forward("w.yaml", stand, np.array([[1.0, 0.0], [1.0, 1.0]]), np.array([0.0, -0.01]))
