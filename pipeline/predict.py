@@ -13,7 +13,7 @@ from pipeline.derivcheck import JacobianCheck, check_jacobian
 from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.ipopt_backend import KINEMATIC_MAX_GRADIENT
-from pipeline.scenario import Scenario
+from pipeline.scenario import MAX_SAMPLES_PER_STAGE, Scenario
 from pipeline.solve import IterationRecord, SolveResult, Status, deferred_sigint, solve
 from pipeline.statics import StaticBalance, scenario_balance
 
@@ -381,7 +381,7 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
 
 #: A converged plan that breaks its constraints between the samples (``between.between_samples_faults``) is
 #: solved again from itself with this many times the samples per stage, up to ``REFINE_STEPS`` times (and at
-#: most the schema's 100 samples per stage).
+#: most ``scenario.MAX_SAMPLES_PER_STAGE``).
 REFINE_FACTOR = 2
 REFINE_STEPS = 2
 
@@ -409,7 +409,7 @@ def _between_samples_gate(scenario: Scenario, problem: Problem, template: Templa
     sc, pr, res = scenario, problem, result
     faulty_with = pr.samples.per_stage                  # the samples per stage of the last converged plan
     for _ in range(REFINE_STEPS):
-        n = min(100, pr.samples.per_stage * REFINE_FACTOR)   # of the samples used (a multiple of the spans)
+        n = min(MAX_SAMPLES_PER_STAGE, pr.samples.per_stage * REFINE_FACTOR)   # of the samples used
         if not faults or n <= pr.samples.per_stage:
             break
         sc = replace(sc, samples_per_stage=n)

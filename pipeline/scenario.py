@@ -67,6 +67,8 @@ STANDING_STAGES = ("LST", "RST")
 #: minimum, and walks and a push from standing started so abruptly that their replays left the ZMP by 16-51 cm
 #: in the first 30 ms (cop_zmp_max_m failed); with 0.3 s they validate.
 DURATION_DEFAULTS = {"DS": (0.05, 0.4), "SS": (0.3, 0.9), "ST": (0.3, 1.5)}
+#: The most samples per stage a scenario may ask for (and the between-samples refinement may use).
+MAX_SAMPLES_PER_STAGE = 100
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
 #: Task states at the ends of a motion (``boundary_states``) and the mirror of each stage.
 BOUNDARY_STATES = ("free", "rest", "steady")
@@ -198,7 +200,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     boundary = tuple(_parse_boundary(r, item, f"boundary[{i}]", body)
                      for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
     states = _parse_states(r, top.get("boundary_states"), pattern)
-    samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, 100)
+    samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, MAX_SAMPLES_PER_STAGE)
     opt = r.mapping(top.get("optimizer", {}), "optimizer", {"backend", "max_iterations", "tolerance"})
     optimizer = {"backend": r.string(opt.get("backend", BACKENDS[0]), "optimizer.backend", list(BACKENDS)),
                  "max_iterations": r.integer(opt.get("max_iterations", 500), "optimizer.max_iterations", 1),

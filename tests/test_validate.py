@@ -301,14 +301,20 @@ def test_a_carried_object_must_be_in_the_model_the_plan_is_validated_in(tmp_path
         assert "loads" in err and err.count("\n") == 1, err
 
 
+def _force_record(t: np.ndarray, fz: np.ndarray, cop: np.ndarray):
+    """The fields of a ``ReplayRecord`` that ``compare.filtered_force`` reads: a purely normal ground force
+    ``fz`` [N] at the CoP ``cop`` [m], at the times ``t``."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+
+
 @pytest.mark.parametrize("scipy_default", [False, True])
 def test_the_filtered_cop_follows_a_fast_swing_to_the_last_instant(scipy_default, monkeypatch):
     """A CoP that swings 20 cm in the last 60 ms (a plan that comes to rest, its ZMP moving up to 6 m/s), under a
     constant 800 N: the zero-phase filter's output stays within 1 cm of it up to the last instant with the ends
     padded over three cutoff periods; with SciPy's default padding (15 samples here: the control) it is off by
     3 cm there (on replays of plans ending at rest, by up to 16 cm)."""
-    from types import SimpleNamespace
-
     import validate.compare as compare
 
     dt = 2.5e-4
@@ -317,8 +323,7 @@ def test_the_filtered_cop_follows_a_fast_swing_to_the_last_instant(scipy_default
     t = np.arange(0.0, 1.0, dt)
     s = np.clip((t - 0.94) / 0.06, 0.0, 1.0)
     cop = 0.05 * np.sin(2 * np.pi * t) - 0.2 * s ** 3 * (10 - 15 * s + 6 * s ** 2)
-    grf = np.column_stack([np.zeros_like(t), np.full_like(t, 800.0)])
-    rec = SimpleNamespace(t=t, grf=grf, cop=cop, cop_moment=cop * 800.0)
+    rec = _force_record(t, np.full_like(t, 800.0), cop)
     _, filtered = compare.filtered_force(rec)
     end = np.abs(filtered - cop)[t > 0.9].max()
     assert (end > 0.02) if scipy_default else (end < 0.01), end
@@ -332,8 +337,6 @@ def test_the_contacts_first_impulse_does_not_ring_into_the_filtered_cop(with_sta
     from the start (the control, as before) the impulse's ringing carries the CoP 8 mm off after the window
     (6 cm with the start reflected about its first sample, SciPy's padding; on that replay, where the ringing
     took the filtered normal force down to 44 N: 1.1 m)."""
-    from types import SimpleNamespace
-
     import validate.compare as compare
 
     t = np.arange(0.0, 1.0, 2.5e-4)
@@ -341,7 +344,7 @@ def test_the_contacts_first_impulse_does_not_ring_into_the_filtered_cop(with_sta
     fz = np.interp(t, at, [2534, 4201, 1854, 1358, 748, 572, 474, 443, 287, 276, 611, 692, 694, 785])
     cop = np.interp(t, at, [-0.07, -0.249, -0.255, -0.178, -0.116, -0.083, -0.069, -0.093, -0.001, -0.001,
                             -0.165, -0.186, -0.19, -0.18])
-    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    rec = _force_record(t, fz, cop)
     _, filtered = compare.filtered_force(rec, settle_s=0.0 if with_start else compare.SETTLE_S)
     off = np.abs(filtered - cop)[t > compare.SETTLE_S].max()
     assert (off > 0.005) if with_start else (off < 0.001), off
@@ -356,8 +359,6 @@ def test_a_contact_lost_at_the_settling_windows_end_does_not_shift_the_filtered_
     its CoP stays within 1 cm of the raw one from 21 ms on; reflected about its first sample (the control,
     SciPy's odd padding) the reflection is a two-body-weight step and the CoP is off by more than 10 cm (on
     that replay 26 cm, failing ``cop_zmp_max_m``)."""
-    from types import SimpleNamespace
-
     import validate.compare as compare
 
     dt = 2.5e-4
@@ -368,7 +369,7 @@ def test_a_contact_lost_at_the_settling_windows_end_does_not_shift_the_filtered_
     weight = 68.9 * 9.81
     fz = np.where(lost, 0.11, 1.09 - 0.1 * np.clip(t - 0.0203, 0.0, None)) * weight
     cop = np.where(lost, -0.532, -0.272 + 0.05 * np.sin(2 * np.pi * t))
-    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    rec = _force_record(t, fz, cop)
     _, filtered = compare.filtered_force(rec)
     off = np.abs(filtered - cop)[t > 0.021].max()
     assert (off > 0.1) if first_sample_pivot else (off < 0.01), off
@@ -381,8 +382,6 @@ def test_a_contact_lost_at_the_last_instant_does_not_shift_the_filtered_cop(last
     5 ms the filtered CoP stays within 1 cm of the raw one over its last 10 ms but that sample; reflected
     about the last sample (the control, SciPy's odd padding) it is off by more than 10 cm there (on that
     replay 28 cm, failing ``cop_zmp_max_m``)."""
-    from types import SimpleNamespace
-
     import validate.compare as compare
 
     dt = 2.5e-4
@@ -393,7 +392,7 @@ def test_a_contact_lost_at_the_last_instant_does_not_shift_the_filtered_cop(last
     fz = (0.98 + 0.02 * np.sin(2 * np.pi * 3 * t)) * weight
     cop = 1.35 + 0.02 * np.sin(2 * np.pi * t)
     fz[-1], cop[-1] = 0.057 * weight, 1.6305
-    rec = SimpleNamespace(t=t, grf=np.column_stack([np.zeros_like(t), fz]), cop=cop, cop_moment=cop * fz)
+    rec = _force_record(t, fz, cop)
     _, filtered = compare.filtered_force(rec)
     near_end = (t > t[-1] - 0.01) & (t < t[-1] - dt / 2)
     off = np.abs(filtered - cop)[near_end].max()
