@@ -30,6 +30,25 @@ def median_time(fn, repeats: int = 200, rounds: int = 7) -> float:
     return statistics.median(times)
 
 
+def timed_prediction(scenario) -> tuple[float, int, float, str]:
+    """One ``predict`` of ``scenario`` from its generic guess: wall time [s], iterations, cost, status."""
+    from pipeline.predict import predict
+
+    t0 = time.perf_counter()
+    pred = predict(scenario)
+    return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
+
+
+def alternating(variants: dict, repeats: int) -> dict:
+    """``repeats`` runs of each variant (label -> callable), the variants taking turns in every round, so that
+    the machine's drift falls on all of them alike; label -> the list of their results, in order."""
+    runs = {label: [] for label in variants}
+    for _ in range(repeats):
+        for label, run in variants.items():
+            runs[label].append(run())
+    return runs
+
+
 def main() -> None:
     body = load_body()
     kin = Kinematics(body)

@@ -21,13 +21,14 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from functools import partial
 
 import numpy as np
-from bench_core import median_time  # this folder's inner-loop benchmark (run as a script, it is on the path)
+from bench_core import alternating, median_time, timed_prediction  # this folder's helpers (on the path as a script)
 from threadpoolctl import threadpool_limits
 
 from pipeline import ipopt_backend
-from pipeline.predict import build_problem, predict
+from pipeline.predict import build_problem
 from pipeline.scenario import builtin_names, load_scenario
 
 #: IPOPT's own value of the option the defaults change (the baseline).
@@ -38,9 +39,7 @@ def _run(scenario, factor: float) -> tuple[float, int, float, str]:
     keep = ipopt_backend.MONOTONE_MU_FACTOR
     ipopt_backend.MONOTONE_MU_FACTOR = factor
     try:
-        t0 = time.perf_counter()
-        pred = predict(scenario)
-        return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
+        return timed_prediction(scenario)
     finally:
         ipopt_backend.MONOTONE_MU_FACTOR = keep
 
@@ -97,10 +96,7 @@ def main() -> None:
           f"{'s/it':>6s} {'cost':>8s}   {'base/now':>8s}")
     for name in args.scenarios:
         scenario = load_scenario(name)
-        runs = {now_factor: [], IPOPT_DEFAULT_FACTOR: []}
-        for _ in range(args.repeats):
-            for factor in runs:
-                runs[factor].append(_run(scenario, factor))
+        runs = alternating({f: partial(_run, scenario, f) for f in (now_factor, IPOPT_DEFAULT_FACTOR)}, args.repeats)
         cols = []
         for factor in runs:
             wall = statistics.median(r[0] for r in runs[factor])

@@ -12,20 +12,15 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 from dataclasses import replace
+from functools import partial
 
-from pipeline.predict import predict
+from bench_core import alternating, timed_prediction  # this folder's helpers (run as a script, it is on the path)
+
 from pipeline.scenario import builtin_names, load_scenario
 
 #: The weights of before the re-balance (README, "Human motion": the weights, by measurement).
 BEFORE = {"effort_weight": 0.3, "com_acceleration_weight": 0.07, "posture_coordinate_weights": {"trunk": 1.0}}
-
-
-def _run(scenario) -> tuple[float, int, float, str]:
-    t0 = time.perf_counter()
-    pred = predict(scenario)
-    return time.perf_counter() - t0, pred.result.iterations, pred.result.cost, pred.result.status.value
 
 
 def main() -> None:
@@ -37,10 +32,8 @@ def main() -> None:
     for name in args.scenarios:
         now = load_scenario(name)
         before = replace(now, formulation={**now.formulation, **BEFORE})
-        runs = {"now": [], "before": []}
-        for _ in range(args.repeats):
-            for label, sc in (("before", before), ("now", now)):
-                runs[label].append(_run(sc))
+        runs = alternating({"before": partial(timed_prediction, before), "now": partial(timed_prediction, now)},
+                           args.repeats)
         medians = {}
         for label in ("before", "now"):
             times = [r[0] for r in runs[label]]
