@@ -84,5 +84,3 @@ def between_samples_faults(problem, dense: dict) -> list[str]:
     if dense["stance_slip_max_mps"] > slip:
         faults.append(f"a stance point slides at {dense['stance_slip_max_mps']:.3f} m/s")
     return faults
-
-
