@@ -1,16 +1,26 @@
-"""Benchmark of one prediction per built-in: solve time and iterations against IPOPT's own monotone fall-back.
+"""Benchmark of one prediction per built-in: solve time and iterations against a baseline, in one process.
 
 For each scenario, runs ``predict`` ``--repeats`` times with the defaults and
-as many times with the baseline, alternating (so that the machine's drift
-falls on both alike): IPOPT's default ``adaptive_mu_monotone_init_factor``
-(0.8) instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.  Prints per scenario
-the median wall time of each, iterations, time per iteration, the cost and
-the ratio baseline / now.  ``--profile`` then prints where one evaluation of
-the walk's problem goes (``bench_core.median_time``: the median of 7 means of
-30 calls of each part, BLAS at one thread as ``predict`` runs it): the shared
-evaluation (B-spline basis, kinematics, ZMP), the joint torques, the cost
-with its gradient, the constraint values with their Jacobian values, the
-Gauss-Newton Hessian; and building the problem.
+as many times with a baseline, alternating (so that the machine's drift falls
+on both alike).  ``--baseline``:
+
+- ``dense-rows`` (the default): every per-sample constraint row declares all
+  13 coordinates of its four control points, as before the rows of a foot
+  point, a target and a task state declared only the coordinates they depend
+  on (``Term.depends``, ``Layout.column_mask``): the same values, about 30 %
+  more Jacobian entries for IPOPT to copy and factorize;
+- ``monotone``: IPOPT's default ``adaptive_mu_monotone_init_factor`` (0.8)
+  instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.
+
+Prints per scenario the median wall time of each, iterations, time per
+iteration, the cost and the ratios baseline / now of the wall time and of the
+time per iteration (the iterations may differ: another rounding path).
+``--profile`` then prints where one evaluation of the walk's problem goes
+(``bench_core.median_time``: the median of 7 means of 30 calls of each part,
+BLAS at one thread as ``predict`` runs it): the shared evaluation (B-spline
+basis, kinematics, ZMP), the joint torques, the cost with its gradient, the
+constraint values with their Jacobian values, the Gauss-Newton Hessian; and
+building the problem.
 
 Run: ``python benchmarks/bench_solve.py`` (about 3 minutes), or
 ``--scenarios walk push-250 --repeats 5``.
@@ -21,6 +31,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from contextlib import contextmanager, nullcontext
 from functools import partial
 
 import numpy as np
@@ -28,20 +39,41 @@ from bench_core import alternating, median_time, timed_prediction  # this folder
 from threadpoolctl import threadpool_limits
 
 from pipeline import ipopt_backend
+from pipeline.formulation.layout import ACTIVE, Layout
 from pipeline.predict import build_problem
 from pipeline.scenario import builtin_names, load_scenario
 
-#: IPOPT's own value of the option the defaults change (the baseline).
+#: IPOPT's own value of the option the ``monotone`` baseline changes.
 IPOPT_DEFAULT_FACTOR = 0.8
 
 
-def _run(scenario, factor: float) -> tuple[float, int, float, str]:
-    keep = ipopt_backend.MONOTONE_MU_FACTOR
-    ipopt_backend.MONOTONE_MU_FACTOR = factor
+@contextmanager
+def _dense_rows():
+    """Every row keeps all 13 coordinates of its control points (in ``structure`` and ``chain`` alike)."""
+    keep = Layout.column_mask
+    Layout.column_mask = lambda self, depends: np.ones((len(depends), ACTIVE * self.n_coord + self.time_width), bool)
     try:
-        return timed_prediction(scenario)
+        yield
+    finally:
+        Layout.column_mask = keep
+
+
+@contextmanager
+def _monotone():
+    keep = ipopt_backend.MONOTONE_MU_FACTOR
+    ipopt_backend.MONOTONE_MU_FACTOR = IPOPT_DEFAULT_FACTOR
+    try:
+        yield
     finally:
         ipopt_backend.MONOTONE_MU_FACTOR = keep
+
+
+BASELINES = {"dense-rows": _dense_rows, "monotone": _monotone}
+
+
+def _run(scenario, baseline=None) -> tuple[float, int, float, str]:
+    with baseline() if baseline else nullcontext():
+        return timed_prediction(scenario)
 
 
 def profile(name: str = "walk") -> None:
@@ -87,25 +119,26 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", nargs="*", default=builtin_names())
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--baseline", choices=sorted(BASELINES), default="dense-rows")
     parser.add_argument("--profile", action="store_true", help="also profile one evaluation of the walk")
     args = parser.parse_args()
-    now_factor = ipopt_backend.MONOTONE_MU_FACTOR
-    print(f"defaults (monotone fall-back factor {now_factor}) against the baseline ({IPOPT_DEFAULT_FACTOR}); "
-          f"median of {args.repeats} alternating runs each")
+    print(f"defaults against the baseline {args.baseline!r}; median of {args.repeats} alternating runs each")
     print(f"{'scenario':12s} {'now s':>6s} {'it':>4s} {'s/it':>6s} {'cost':>8s}   {'base s':>6s} {'it':>4s} "
-          f"{'s/it':>6s} {'cost':>8s}   {'base/now':>8s}")
+          f"{'s/it':>6s} {'cost':>8s}   {'base/now':>8s} {'per it':>7s}")
     for name in args.scenarios:
         scenario = load_scenario(name)
-        runs = alternating({f: partial(_run, scenario, f) for f in (now_factor, IPOPT_DEFAULT_FACTOR)}, args.repeats)
+        runs = alternating({"now": partial(_run, scenario),
+                            "base": partial(_run, scenario, BASELINES[args.baseline])}, args.repeats)
         cols = []
-        for factor in runs:
-            wall = statistics.median(r[0] for r in runs[factor])
-            it, cost, status = runs[factor][-1][1:]
+        for label in ("now", "base"):
+            wall = statistics.median(r[0] for r in runs[label])
+            it, cost, status = runs[label][-1][1:]
             cols.append((wall, it, cost, status))
         (w1, i1, c1, s1), (w0, i0, c0, s0) = cols
         flag = "" if s1 == s0 == "converged" else f"  ({s1} / {s0})"
-        print(f"{name:12s} {w1:6.2f} {i1:4d} {w1 / max(i1, 1):6.3f} {c1:8.5f}   {w0:6.2f} {i0:4d} "
-              f"{w0 / max(i0, 1):6.3f} {c0:8.5f}   {w0 / w1:7.2f}x{flag}", flush=True)
+        per1, per0 = w1 / max(i1, 1), w0 / max(i0, 1)
+        print(f"{name:12s} {w1:6.2f} {i1:4d} {per1:6.3f} {c1:8.5f}   {w0:6.2f} {i0:4d} "
+              f"{per0:6.3f} {c0:8.5f}   {w0 / w1:7.2f}x {per0 / per1:6.2f}x{flag}", flush=True)
     if args.profile:
         profile()
 

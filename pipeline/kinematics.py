@@ -166,6 +166,16 @@ class Kinematics:
         jac[:, :, 1, self.iy] += 1.0
         return KinematicsData(pos, vel, acc, jac, dvel_dq, dacc_dq, dacc_dqd, (ux, uy), held)
 
+    def dependence(self, points: np.ndarray) -> np.ndarray:
+        """(K, 13) bool: the coordinates each point's position (and so its velocity and acceleration) can
+        depend on at all: the pelvis's x and y and the joints of the segments on its chain whose constant
+        vector ``c_s`` is not zero.  Where it is False, ``jac``, ``dvel_dq`` and ``dacc_dq*`` are exactly 0 at
+        every q: the sparsity a foot point's rows declare (``pipeline.formulation.contact``)."""
+        on_chain = np.any(self.C[np.asarray(points, int)] != 0.0, axis=2)          # (K, S)
+        depends = (on_chain.astype(float) @ (self.A != 0.0)) > 0.0
+        depends[:, [self.ix, self.iy]] = True
+        return depends
+
     def chain_vectors(self, q: np.ndarray, points: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``u_s = R(phi_s) c_s`` of every point's chain, x and y components, each (n, K, S) [m].
 

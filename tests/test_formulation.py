@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from pipeline.formulation import MARGIN_RAMP, ComAccelerationCost, ZMPSupport
 from tests.problems import small_problem
@@ -95,11 +96,48 @@ def _outside_structure(problem, x) -> dict:
     return out
 
 
-def test_constraint_jacobians_stay_inside_the_declared_sparsity():
-    """IPOPT is given only the entries of ``_structure``: a term writing outside it would be silently cut."""
-    problem, x0 = small_problem()
+@pytest.mark.parametrize("standing", [False, True])
+def test_constraint_jacobians_stay_inside_the_declared_sparsity(standing):
+    """IPOPT is given only the entries of ``_structure``: a term writing outside it would be silently cut.
+    Steady ends (mirrored start and end rows) and rest ends, a carried object held clear of the trunk."""
+    problem, x0 = small_problem(standing=standing)
     x = x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape)
     assert all(v == 0 for v in _outside_structure(problem, x).values()), _outside_structure(problem, x)
+
+
+def test_a_points_rows_declare_only_the_coordinates_of_its_chain():
+    """``Kinematics.dependence``: at random states the Jacobians of every point are exactly 0 outside it and
+    not 0 inside it (so the declared pattern is neither too small nor padded); a foot point depends on the
+    pelvis, the trunk and its own leg, a hand on the pelvis, the trunk and its own arm."""
+    problem, _ = small_problem()
+    kin, body = problem.kin, problem.body
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (rng.uniform(-0.6, 0.6, (20, body.n_coordinates)) for _ in range(3))
+    data = kin.evaluate(q, qd, qdd, derivatives=True)
+    depends = kin.dependence(np.arange(len(kin.names)))
+    for name, k in kin.index.items():
+        moves = np.zeros(body.n_coordinates, bool)
+        for jac in (data.jac, data.dvel_dq, data.dacc_dq, data.dacc_dqd):
+            moves |= np.any(jac[:, k] != 0.0, axis=(0, 1))
+        assert not np.any(moves & ~depends[k]), name                   # nothing outside: IPOPT would cut it
+        assert not np.any(depends[k] & ~moves), name                    # nothing padded
+    coords = body.coordinates
+    foot = {c for c, d in zip(coords, depends[kin.index["l_toe"]], strict=True) if d}
+    assert {"pelvis_x", "pelvis_y", "l_ankle"} <= foot and not foot & {"r_knee", "r_ankle", "l_shoulder"}, foot
+
+
+def test_every_term_builds_its_jacobian_on_the_pattern_it_declares():
+    """``ipopt_backend._values_on`` hands IPOPT a Jacobian's data as it is only when its CSR pattern is the
+    declared one; otherwise it reads entry by entry (correct, but slow: the steady rows of before, a sum of two
+    CSR arrays, took that path at every iteration)."""
+    from pipeline.ipopt_backend import _structure, _term_pattern
+
+    for standing in (False, True):
+        problem, x0 = small_problem(standing=standing)
+        rows, cols, blocks = _structure(problem)
+        for (term, tv, _, _), (_, offset, count) in zip(problem.constraint_values(x0), blocks, strict=True):
+            indptr, indices = _term_pattern(rows, cols, offset, count)
+            assert np.array_equal(tv.jac.indptr, indptr) and np.array_equal(tv.jac.indices, indices), term.name
 
 
 def test_the_sparsity_check_sees_a_term_that_couples_distant_samples():

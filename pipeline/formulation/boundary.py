@@ -35,6 +35,11 @@ class Boundary(Term):
         targets = np.array([t for *_, t in self._items()], float)
         return targets, targets.copy()
 
+    def depends(self):
+        """A point's position depends on the pelvis and the joints of its chain only."""
+        kin = self.problem.kin
+        return kin.dependence([kin.index[point] for point, *_ in self._items()]).reshape(len(self._items()), -1)
+
     def evaluate(self, ev):
         items = self._items()
         rows = self.rows()
@@ -44,7 +49,7 @@ class Boundary(Term):
             pos, _, jac, _ = ev.point(point)
             val[i] = pos[row, axis]
             gq[i] = jac[row, axis]
-        return TermValue(val, ev.chain(rows, gq), rows)
+        return TermValue(val, ev.chain(rows, gq, depends=self.depends()), rows)
 
 
 @register
@@ -165,6 +170,16 @@ class TaskStates(Term):
         m = len(self._items())
         return np.zeros(m), np.zeros(m)
 
+    def depends(self):
+        """A row depends on its coordinate (and, steady, on its mirror at the start) only."""
+        items = self._items()
+        mask = np.zeros((len(items), self.problem.body.n_coordinates), bool)
+        for i, (_, c, _, other) in enumerate(items):
+            mask[i, c] = True
+            if other is not None:
+                mask[i, other] = True
+        return mask
+
     def evaluate(self, ev):
         items = self._items()
         m, k = len(items), ev.q.shape[1]
@@ -176,13 +191,22 @@ class TaskStates(Term):
         one[np.arange(m), cols] = 1.0
         position = ~velocity & ~accel
         val = np.where(velocity, ev.qd[rows, cols], np.where(accel, ev.qdd[rows, cols], ev.q[rows, cols]))
-        jac = ev.chain(rows, one * position[:, None], one * velocity[:, None], one * accel[:, None])
-        paired = np.array([other is not None for *_, other in items])
-        if np.any(paired):                       # steady rows: minus the (mirrored) start state
-            others = np.array([other for *_, other in items if other is not None], int)
-            at_start = np.zeros((m, k))           # unpaired rows: zero gradients at the first sample
-            at_start[np.flatnonzero(paired), others] = 1.0
-            vel = velocity[:, None]
+        depends = self.depends()
+        jac = ev.chain(rows, one * position[:, None], one * velocity[:, None], one * accel[:, None],
+                       depends=depends)
+        paired = np.flatnonzero([other is not None for *_, other in items])
+        if len(paired):                          # steady rows: minus the (mirrored) start state
+            others = np.array([items[i][3] for i in paired], int)
+            at_start = np.zeros((len(paired), k))
+            at_start[np.arange(len(paired)), others] = 1.0
+            vel = velocity[paired][:, None]
             val[paired] -= np.where(velocity[paired], ev.qd[0, others], ev.q[0, others])
-            jac = jac - ev.chain(np.zeros(m, int), at_start * ~vel, at_start * vel)
+            start = ev.chain(np.zeros(len(paired), int), at_start * ~vel, at_start * vel,
+                             depends=depends[paired]).tocoo()
+            end = jac.tocoo()
+            # one CSR of both samples' entries: duplicates summed, explicit zeros kept, columns sorted, which
+            # is the pattern ``structure`` declares (the union of the two samples' columns)
+            jac = sparse.csr_array((np.concatenate([end.data, -start.data]),
+                                    (np.concatenate([end.row, paired[start.row]]),
+                                     np.concatenate([end.col, start.col]))), shape=end.shape)
         return TermValue(val, jac, rows)

@@ -73,6 +73,18 @@ class TrunkClearance(Term):
         clear = self._layout[3]
         return clear.copy(), np.full(len(clear), np.inf)
 
+    @cached_property
+    def _depends(self) -> np.ndarray:
+        rows, instants, points, _ = self._layout
+        kin = self.problem.kin
+        line = kin.dependence([kin.index[p] for p in TRUNK_LINE]).any(axis=0)
+        held = kin.dependence([kin.index[p] for p in points]) | line          # (points, 13)
+        return np.repeat(held, len(instants), axis=0).reshape(len(rows), -1)
+
+    def depends(self):
+        """A row depends on the trunk line's and its holding point's chains only."""
+        return self._depends
+
     def evaluate(self, ev: Evaluation) -> TermValue:
         rows, instants, points, _ = self._layout
         hip, _, j_hip, _ = ev.point(TRUNK_LINE[0])
@@ -87,4 +99,4 @@ class TrunkClearance(Term):
             grads.append((ju[:, 1] * v[:, 0, None] + u[:, 1, None] * jv[:, 0]
                           - ju[:, 0] * v[:, 1, None] - u[:, 0, None] * jv[:, 1]) / length)
         gq = np.concatenate(grads)
-        return TermValue(np.concatenate(values), ev.chain(rows, gq), rows)
+        return TermValue(np.concatenate(values), ev.chain(rows, gq, depends=self._depends), rows)

@@ -55,6 +55,17 @@ class _PointRows(Term):
     def rows(self):
         return self._layout()[0]
 
+    @cached_property
+    def _depends(self) -> np.ndarray:
+        pr = self.problem
+        _, names = self._layout()
+        feet = pr.body.foot_points
+        return pr.kin.dependence([pr.kin.index[feet[name]] for name in names]).reshape(len(names), -1)
+
+    def depends(self):
+        """A foot point's rows depend on the pelvis and its leg's joints only (``Kinematics.dependence``)."""
+        return self._depends
+
     def _values(self, ev: Evaluation, component: str):
         rows, names = self._layout()
         val = np.empty(len(rows))
@@ -71,7 +82,7 @@ class _PointRows(Term):
                 val[sel] = vel[r, 0]
                 gq[sel] = dvel[r, 0]
                 gqd[sel] = jac[r, 0]
-        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None)
+        return rows, val, ev.chain(rows, gq, gqd if component == "xd" else None, depends=self._depends)
 
 
 class _Band(_PointRows):

@@ -102,12 +102,21 @@ class Evaluation:
         return self.problem.sample_columns[rows], np.concatenate([v.reshape(len(rows), -1), t], axis=1)
 
     def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
-              gqdd: np.ndarray | None = None) -> sparse.csr_array:
-        """The Jacobian (R, n) w.r.t. x of per-sample quantities (``local``), as a CSR array."""
+              gqdd: np.ndarray | None = None, depends: np.ndarray | None = None) -> sparse.csr_array:
+        """The Jacobian (R, n) w.r.t. x of per-sample quantities (``local``), as a CSR array.
+
+        ``depends`` (R, 13) bool: the coordinates each row can depend on at all (its gradients are 0 in the
+        others at every x); the CSR array then holds only those columns (``Layout.column_mask``), the
+        pattern its term declares (``Term.structure``).  None: all 13.
+        """
         cols, vals = self.local(rows, gq, gqd, gqdd)
-        width = cols.shape[1]
-        return sparse.csr_array((vals.ravel(), cols.ravel(), np.arange(len(rows) + 1) * width),
-                                shape=(len(rows), self.problem.layout.n))
+        n = self.problem.layout.n
+        if depends is None:
+            indptr = np.arange(len(rows) + 1) * cols.shape[1]
+            return sparse.csr_array((vals.ravel(), cols.ravel(), indptr), shape=(len(rows), n))
+        keep = self.problem.layout.column_mask(depends)
+        indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))])
+        return sparse.csr_array((vals[keep], cols[keep], indptr), shape=(len(rows), n))
 
     def gradient(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
                  gqdd: np.ndarray | None = None) -> np.ndarray:

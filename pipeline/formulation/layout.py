@@ -104,6 +104,14 @@ class Layout:
         ctrl = (span[:, None] - DEGREE) * self.n_coord + np.arange(ACTIVE * self.n_coord)
         return np.concatenate([ctrl, self.time_window(span)[0]], axis=1)
 
+    def column_mask(self, depends: np.ndarray) -> np.ndarray:
+        """Which of ``row_columns`` (R, 52 + W) a row keeps when it depends on the coordinates ``depends``
+        (R, 13) bool only: those coordinates of its four control points, and every end time (the basis moves
+        with them).  The order stays ``row_columns``'s, so a kept row is still a canonical CSR row."""
+        depends = np.asarray(depends, bool)
+        ctrl = np.broadcast_to(depends[:, None, :], (len(depends), ACTIVE, self.n_coord)).reshape(len(depends), -1)
+        return np.concatenate([ctrl, np.ones((len(depends), self.time_width), bool)], axis=1)
+
     @functools.cached_property
     def hessian(self) -> HessianPattern:
         """The cost Hessian's sparsity: each span's (52 + W)^2 block, and the diagonal (``HessianPattern``)."""

@@ -102,14 +102,27 @@ class Term:
         distant samples lists them."""
         return [(int(s),) for s in self.rows()]
 
+    def depends(self) -> np.ndarray | None:
+        """(rows, 13) bool: the coordinates each row can depend on at all, at any x (None: all 13).  A term
+        that gives it builds its Jacobian on that pattern (``Evaluation.chain``'s ``depends``)."""
+        return None
+
     def structure(self) -> list[np.ndarray]:
         """The columns of x each row may touch: the union of its samples' ``Layout.row_columns`` (4 control
-        points and their end times each), or every column when ``dense``."""
-        n = self.problem.layout.n
+        points and their end times each), of the coordinates ``depends`` names, or every column when
+        ``dense``."""
+        pr = self.problem
         if self.dense:
-            return [np.arange(n) for _ in self.rows()]
-        columns = self.problem.sample_columns
-        return [np.unique(columns[list(samples)]) for samples in self.row_samples()]
+            return [np.arange(pr.layout.n) for _ in self.rows()]
+        columns, samples = pr.sample_columns, self.row_samples()
+        depends = self.depends()
+        if depends is None:
+            return [np.unique(columns[list(s)]) for s in samples]
+        out = []
+        for s, mask in zip(samples, depends, strict=True):
+            keep = pr.layout.column_mask(np.broadcast_to(mask, (len(s), len(mask))))
+            out.append(np.unique(columns[list(s)][keep]))
+        return out
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``lower <= g(x) <= upper`` per row (constraints)."""
