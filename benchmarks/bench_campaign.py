@@ -16,7 +16,9 @@ failed checks; a scenario the loader refuses or a solve that raises is an
 kind.
 
 ``--only walk-rest,pickup`` draws those kinds alone; ``--standing-ends``
-starts and ends the tasks at rest on standing stages (``LST``).  ``--wide``
+starts and ends the tasks at rest on standing stages (``LST``);
+``--no-strength-limit`` carries the boxes without the strength limit (as a
+scenario does that does not ask for it).  ``--wide``
 draws past those ranges: bodies 40-140 kg and 1.40-2.05 m (BMI 15-40),
 walks of 25 and 33 stages too, pushes, pulls, climbs and carries of 17
 stages too, ground friction 0.5-1.2, 6-16 samples per stage, pushes to 0.55
@@ -57,7 +59,8 @@ def _body(rng: np.random.Generator, wide: bool) -> tuple[float, float]:
     return round(float(rng.uniform(lo, hi)), 1), height
 
 
-def draw(rng: np.random.Generator, index: int, kinds=KINDS, standing: bool = False, wide: bool = False) -> dict:
+def draw(rng: np.random.Generator, index: int, kinds=KINDS, standing: bool = False, wide: bool = False,
+         strength: bool = True) -> dict:
     """One random scenario document (the YAML schema of ``models/scenarios``) of one of ``kinds``; with
     ``standing``, a task at rest (``walk-rest``, ``pickup``) starts and ends on standing stages (``LST``);
     with ``wide``, the ranges of the module docstring's ``--wide``."""
@@ -111,7 +114,8 @@ def draw(rng: np.random.Generator, index: int, kinds=KINDS, standing: bool = Fal
                            + [{"point": h, "at": "end", "x": round(stride + 0.4, 2), "y": shelf}
                               for h in ("r_hand", "l_hand")])
         doc["boundary_states"] = {"start": "rest", "end": "rest"}
-        doc["formulation"] = {"strength_limit": 1.0}
+        if strength:
+            doc["formulation"] = {"strength_limit": 1.0}
     return doc
 
 
@@ -135,6 +139,8 @@ def main() -> None:
                         help="bodies, patterns, friction, sampling and pushes past the usual ranges (docstring)")
     parser.add_argument("--standing-ends", action="store_true",
                         help="tasks at rest start and end on standing stages (LST ... RSS, LST)")
+    parser.add_argument("--no-strength-limit", action="store_true",
+                        help="carry the pickups' boxes without the strength limit (the default of a scenario)")
     args = parser.parse_args()
     kinds = KINDS if not args.only else tuple(args.only.split(","))
     if not set(kinds) <= set(KINDS):
@@ -147,7 +153,7 @@ def main() -> None:
         print(f"{'scenario':<22} {'kg':>6} {'m':>5} {'status':>15} {'iter':>5} {'solve s':>8}  {'strategy':<28} "
               f"validation")
         for i in range(args.count):
-            doc = draw(rng, i, kinds, args.standing_ends, args.wide)
+            doc = draw(rng, i, kinds, args.standing_ends, args.wide, not args.no_strength_limit)
             path = work / f"{doc['name']}.yaml"
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
             body, kind = doc["body"], doc["name"].split("-", 1)[1]

@@ -132,7 +132,14 @@ FULL_MAX_GRADIENT, KINEMATIC_MAX_GRADIENT = 1000.0, 100.0
 #: same cost within 0.3 %, but pickup-250 and push-250, which reach a lower optimum (-0.9 % and -0.1 %); on
 #: ``bench_range.py``'s 12 pushes and 12 slopes that converge, 2060 at 0.3 and 1971 at 0.1, the same points
 #: converging as at 0.8.  ``never-monotone-mode`` instead (no fall-back at all) lost the 550 N push.
-MONOTONE_MU_FACTOR = 0.1
+#: 0.03, not 0.1 (2026-12-18, under the effort cost): pickup-250 without its strength limit, whose full phase starts
+#: about 2000 x its tolerance off, stayed in the monotone mode at mu ~ 0.25 for 40 iterations at 0.1, wandered up to
+#: 2e4 x its tolerance and ended, from 5 starts 1e-9 apart, at four optima of cost 4.71-5.28 (with the stands' 2 cm
+#: margins one of four stalled); at 0.03 all five reach 3.638 (in 58-86 full-phase iterations instead of 108-151),
+#: and at 0.01 too.  The five built-ins, 5 starts each, reach the same optima at 0.03 as at 0.1 (full-phase
+#: iterations: walk 50 / 47, push-250 38 / 38-51, push-500 71-87 / 73-78, climb-0.5 59-64 / 59-64, pickup-250
+#: 53-107 / 56-132); ``bench_range.py`` and the campaigns were measured again (README, "Robustness").
+MONOTONE_MU_FACTOR = 0.03
 
 
 def run_ipopt(nlp, x0, lo, hi, max_iterations, tolerance, tracker, strict: bool = False,

@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from pipeline import ipopt_backend
 from pipeline.predict import predict
 from pipeline.scenario import load_scenario
 from pipeline.zmp import AppliedLoad
@@ -143,20 +144,30 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
     assert first.startswith("the largest load the continuation solved") and "ankle at its upper limit" in first
 
 
-def test_a_pickup_that_needs_the_strength_continuation_converges_and_validates(tmp_path):
+def test_a_pickup_that_needs_the_strength_continuation_converges_and_validates(tmp_path, monkeypatch):
     """A short, quick pickup from a campaign (``tests/data/pickup-strength-continuation.yaml``: 73.6 kg, 1.56 m,
-    15.5 kg carried 1.5 m in 1.79 s on the paper's stages, strength limit 1.0): the direct solve stalls (the
-    generic guess exceeds the strength at many instants and the limit is on); solved without the limit first,
-    then with it from there, it converges within strength and validates (measured: 32 + 63, then 57 + 36
-    iterations).  (Until the re-balanced weights of issue 12 this case was pickup-250 with a 1.95 m body on
-    ``LDS`` ends; that one now converges directly.)"""
+    15.5 kg carried 1.5 m in 1.79 s on the paper's stages, strength limit 1.0).  With IPOPT's monotone fall-back
+    at 0.1 (the default until 2026-12-18) the direct solve stalls (the generic guess exceeds the strength at many
+    instants and the limit is on); solved without the limit first, then with it from there, it converges within
+    strength and validates (measured: 32 + 63, then 57 + 36 iterations).  At today's 0.03 the direct solve
+    converges (asserted too), so the fall-back is set to 0.1 here to keep the continuation's path tested (one
+    pickup of 30 in ``bench_campaign.py --wide --seed 31``, 50 kg and 1.42 m, still takes it).  (Until the
+    re-balanced weights of issue 12 this case was pickup-250 with a 1.95 m body on ``LDS`` ends; that one now
+    converges directly.)"""
     from pathlib import Path
 
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
 
-    pred = predict(load_scenario(str(Path(__file__).parent / "data" / "pickup-strength-continuation.yaml")))
+    scenario = load_scenario(str(Path(__file__).parent / "data" / "pickup-strength-continuation.yaml"))
+    direct = predict(scenario)
+    assert direct.result.converged and direct.strategy["name"] == "direct", direct.result.message
+    write_run(direct, tmp_path / "direct")
+    validation = validate_plan(load_plan(tmp_path / "direct"))
+    assert validation.passed, validation.failed()
+    monkeypatch.setattr(ipopt_backend, "MONOTONE_MU_FACTOR", 0.1)
+    pred = predict(scenario)
     assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
     assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
     assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: full",
@@ -274,22 +285,62 @@ def test_a_warm_start_refused_between_its_samples_goes_on_from_the_generic_guess
     assert pred.scenario.samples_per_stage == 10
 
 
-@pytest.mark.parametrize("window", [100, 60])
-def test_pickup_250_without_its_strength_limit_converges_directly(window, monkeypatch):
-    """pickup-250 with ``strength_limit: 0`` (and ``standing_zmp_margin: 0.02``, the margins it was measured with:
-    with the 4 cm at its stands' front toes its path halves its violation sooner): its full phase starts 2000 x
-    its tolerance off and needs about 75 iterations to halve its early best (measured: converged in 25 + 122
-    iterations).  With the stall rule's window at 100 the direct solve converges; at the former 60 (the
-    control) it was stopped as infeasible."""
-    import pipeline.solve as solve_module
+def _direct_from(scenario, seed):
+    """Phases 1 and 2 of ``predict`` from the generic guess, perturbed by 1e-9 with ``seed`` (None: as it is)."""
     from pipeline.predict import _direct, build_problem
 
-    monkeypatch.setattr(solve_module, "STALL_WINDOW", window)
+    problem, x0, _ = build_problem(scenario)
+    if seed is not None:
+        noise = 1.0 + 1e-9 * np.random.default_rng(seed).standard_normal(x0.shape)
+        lay = problem.layout
+        ctrl, durations = lay.split(x0)
+        x0 = np.clip(lay.join(ctrl * noise[:lay.n_ctrl_vars].reshape(ctrl.shape), durations * noise[lay.time_slice]),
+                     *problem.bounds())
+    result, _, _ = _direct(problem, x0, "ipopt", 500, 1e-6, None)
+    return result
+
+
+@pytest.mark.parametrize("factor", [ipopt_backend.MONOTONE_MU_FACTOR, 0.1])
+def test_pickup_250_without_its_strength_limit_reaches_one_motion_from_every_start(factor, monkeypatch):
+    """pickup-250 with ``strength_limit: 0``: its full phase starts about 2000 x its tolerance off.  With IPOPT's
+    monotone fall-back at 0.1 x the average complementarity it stayed at mu ~ 0.25 for 40 iterations, wandered up
+    to 2e4 x its tolerance and ended, from starts 1e-9 apart, at four optima 4.71-5.28 (the control; with the
+    stands' margins at 2 cm one of four stalled); at ``MONOTONE_MU_FACTOR`` (0.03) every start reaches the same
+    motion (measured: 3.6380-3.6384, the 0.99 strength limit's own optimum being 3.664)."""
+    monkeypatch.setattr(ipopt_backend, "MONOTONE_MU_FACTOR", factor)
     sc = load_scenario("pickup-250")
-    problem, x0, _ = build_problem(replace(sc, formulation={**sc.formulation, "strength_limit": 0.0,
-                                                            "standing_zmp_margin": 0.02}))
-    result, phases, _ = _direct(problem, x0, "ipopt", 500, 1e-6, None)
-    assert result.converged == (window == 100), (phases[-1]["status"], result.message)
+    sc = replace(sc, formulation={**sc.formulation, "strength_limit": 0.0})
+    results = [_direct_from(sc, seed) for seed in (None, 1, 2)]
+    costs = [r.cost for r in results]
+    same = all(r.converged for r in results) and (max(costs) - min(costs)) < 5e-3 * min(costs)
+    assert same == (factor != 0.1), costs
+
+
+def test_the_stall_rule_waits_its_whole_window():
+    """``_Tracker``'s stall rule: a violation that halves its early best only 75 iterations on is not stalled with
+    the window of 100 (a slow but sound path, as pickup-250's was before the fall-back factor of 0.03); with a window
+    of 60 it would have been; a violation that never halves is stalled once the window has passed."""
+    from pipeline import solve as solve_module
+    from pipeline.solve import IterationRecord, _Tracker
+
+    def stalled(history, window):
+        tracker = _Tracker.__new__(_Tracker)
+        tracker.records, tracker.stalled = [], None
+        old = solve_module.STALL_WINDOW
+        solve_module.STALL_WINDOW = window
+        try:
+            for i, v in enumerate(history):
+                tracker.records.append(IterationRecord(i, 1.0, v, 0.0))
+                tracker._check_stall()
+                if tracker.stalled:
+                    return i
+        finally:
+            solve_module.STALL_WINDOW = old
+        return None
+
+    slow = [2000.0] * 5 + [4000.0] * 70 + [900.0] * 80        # the early best (2000) halved at iteration 75
+    assert stalled(slow, 100) is None and stalled(slow, 60) == 61
+    assert stalled([2000.0] * 150, solve_module.STALL_WINDOW) == solve_module.STALL_WINDOW + 1
 
 
 def test_a_swinging_foot_in_the_ground_between_samples_is_solved_again(tmp_path, monkeypatch):
