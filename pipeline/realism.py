@@ -8,6 +8,9 @@ them, so that everyone computes the same ones:
   ankles in double support) to the hip, in the gravity frame; whole-body
   incline: the same line to the centre of mass; jackknife = trunk lean -
   legs incline;
+- ankle push-off: the plantarflexion of the ankle of the foot that leaves
+  the ground at the start of each steady single support, at that instant
+  (the smallest over the steps: the weakest push-off);
 - swing knee peak: the largest flexion of the swinging leg over its
   pre-swing double support and its swing (the smallest such peak over the
   steps is reported: the stiffest step); stance minimum: the smallest flexion
@@ -57,6 +60,7 @@ REFERENCE = {
     "hip_range": ("deg", (35.0, 45.0), WINTER),
     "knee_range": ("deg", (55.0, 65.0), WINTER),
     "ankle_range": ("deg", (25.0, 30.0), WINTER),
+    "ankle_pushoff": ("deg", (15.0, 20.0), f"{WINTER}: 15-20 deg plantarflexion at toe-off"),
     "trunk_lean_mean": ("deg", (-5.0, 5.0), "Thorstensson et al. 1984: within a few degrees of vertical"),
     "trunk_lean_max": ("deg", (-5.0, 5.0), "Thorstensson et al. 1984"),
     "trunk_pitch_per_step": ("deg", (0.0, 5.0), "Thorstensson et al. 1984: 3-5 deg per step"),
@@ -127,6 +131,15 @@ def realism(motion, kin, zmp_model) -> dict:
         stance_mins.append(float(knee[side][stage_of == j].min()))
     out["knee_swing_peak"] = _figure("knee_swing_peak", min(swing_peaks, default=np.nan))
     out["knee_stance_min"] = _figure("knee_stance_min", max(stance_mins, default=np.nan))
+    # the swinging foot of each steady single support left the ground as it began: its ankle's
+    # plantarflexion (positive) at that instant; the weakest push-off over the steps, as the stiffest swing
+    pushoffs = []
+    for j in gait or singles:
+        (swing,) = {"r", "l"} - {FOOT_OF[p] for p in sts[j].contact}
+        if j > 0 and any(FOOT_OF[p] == swing for p in sts[j - 1].contact):      # down before: a toe-off
+            at = motion.state(np.array([motion.stage_times[j]]))[0][0]
+            pushoffs.append(-float(deg(at[ix(f"{swing}_ankle")])))
+    out["ankle_pushoff"] = _figure("ankle_pushoff", min(pushoffs, default=np.nan))
     for joint in ("hip", "knee", "ankle"):
         rng = max(float(np.ptp(deg(q[:, ix(f"{s}_{joint}")]))) for s in "rl")
         out[f"{joint}_range"] = _figure(f"{joint}_range", rng)

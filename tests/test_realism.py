@@ -169,3 +169,24 @@ def test_a_pause_mid_walk_is_left_out_of_the_speeds(tmp_path):
     assert r["speed_mean"]["value"] == pytest.approx(expected, rel=1e-9)
     span = (px[-1] - px[0]) / motion.total_time                      # (the pause lies inside the walking span)
     assert (t1 - t0) > 0.25 and span < 0.9 * expected
+
+
+def test_the_ankle_push_off_is_read_at_each_toe_off():
+    """The swinging foot's ankle at the instant its single support begins: an ankle that plantarflexes steadily,
+    ``-0.1 t`` rad (a cubic reproduces a line), reads ``0.1 T_j`` at the toe-offs ``T_j``; the figure is the
+    weakest of the steady steps', the first (the walk has no standing stage).  The control: a figure read at the
+    stage ends instead would be larger by 0.1 x the single support's duration."""
+    motion, _, problem = _motion(lambda t: 1.0 * t)
+    greville = np.array([motion.knots[i + 1:i + 4].mean() for i in range(len(motion.ctrl))])
+    ctrl = motion.ctrl.copy()
+    for s in "rl":
+        ctrl[:, motion.body.coordinate_index(f"{s}_ankle")] = -0.1 * greville
+    moved = Motion(motion.scenario, motion.body, motion.knots, ctrl, motion.durations, motion.per_stage)
+    kin = Kinematics(motion.body)
+    r = realism(moved, kin, ZMPModel.on_slope(kin, problem.scenario.slope, ()))
+    singles = [j for j, st in enumerate(motion.stages) if st.support == "SS"]
+    toe_off = motion.stage_times[singles[0]]
+    assert r["ankle_pushoff"]["value"] == pytest.approx(np.degrees(0.1 * toe_off), abs=1e-9)
+    assert r["ankle_pushoff"]["outside"] is True                                    # 0.4-ish deg, not 15-20
+    later = np.degrees(0.1 * motion.stage_times[singles[0] + 1])
+    assert abs(r["ankle_pushoff"]["value"] - later) > 1.0
