@@ -7,7 +7,8 @@ on both alike).  ``--baseline``:
 - ``dense-rows`` (the default): every per-sample constraint row declares all
   13 coordinates of its four control points, as before the rows of a foot
   point, a target and a task state declared only the coordinates they depend
-  on (``Term.depends``, ``Layout.column_mask``): the same values, about 30 %
+  on (``Term.depends``, ``Layout.column_mask``; the trunk clearance too):
+  the same values, about 30 %
   more Jacobian entries for IPOPT to copy and factorize;
 - ``monotone``: IPOPT's default ``adaptive_mu_monotone_init_factor`` (0.8)
   instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.

@@ -3,7 +3,8 @@
 ``solve.solve`` calls ``run_ipopt`` with the scaled problem and its tracker
 (best point, progress log, stall rule).  IPOPT is given the true sparsity:
 the constraint Jacobian's from ``_structure`` (each term's ``structure``: a
-row touches its samples' 4 control points and a few end times), the cost
+row touches its samples' 4 control points, in the coordinates it can depend
+on, ``Term.depends``, and a few end times), the cost
 Hessian's from ``Layout.hessian`` (one block per knot span).  A trial point
 whose stages would not last (``DegenerateStages``) is an evaluation error,
 after which IPOPT shortens its step.

@@ -168,9 +168,10 @@ class Kinematics:
 
     def dependence(self, points: np.ndarray) -> np.ndarray:
         """(K, 13) bool: the coordinates each point's position (and so its velocity and acceleration) can
-        depend on at all: the pelvis's x and y and the joints of the segments on its chain whose constant
-        vector ``c_s`` is not zero.  Where it is False, ``jac``, ``dvel_dq`` and ``dacc_dq*`` are exactly 0 at
-        every q: the sparsity a foot point's rows declare (``pipeline.formulation.contact``)."""
+        depend on at all: the pelvis's x and y and every joint that ``A`` adds into the angle of a segment on
+        its chain whose constant vector ``c_s`` is not zero (a foot point: the trunk, its hip, knee, ankle).
+        Where it is False, ``jac``, ``dvel_dq`` and ``dacc_dq*`` are exactly 0 at every q: the sparsity a foot
+        point's rows declare (``pipeline.formulation.contact``)."""
         on_chain = np.any(self.C[np.asarray(points, int)] != 0.0, axis=2)          # (K, S)
         depends = (on_chain.astype(float) @ (self.A != 0.0)) > 0.0
         depends[:, [self.ix, self.iy]] = True

@@ -126,6 +126,45 @@ def test_a_points_rows_declare_only_the_coordinates_of_its_chain():
     assert {"pelvis_x", "pelvis_y", "l_ankle"} <= foot and not foot & {"r_knee", "r_ankle", "l_shoulder"}, foot
 
 
+def test_the_declared_coordinates_drop_only_zeros():
+    """``Term.depends`` cuts a row's Jacobian to the coordinates it declares (``Evaluation.chain``), so the check
+    above cannot see a mask that is too narrow; here every term's Jacobian with the masks equals, entry for entry,
+    the one built with every coordinate kept (``Layout.column_mask`` all true)."""
+    from pipeline.formulation.layout import ACTIVE, Layout
+
+    for standing in (False, True):
+        problem, x0 = small_problem(standing=standing)
+        x = x0 + np.random.default_rng(4).normal(0.0, 0.01, x0.shape)
+        masked = {t.name: t.evaluate(problem.evaluate(x)).jac.toarray() for t in problem.constraints}
+        keep = Layout.column_mask
+        Layout.column_mask = lambda self, d: np.ones((len(d), ACTIVE * self.n_coord + self.time_width), bool)
+        try:
+            problem._cache = None
+            full = {t.name: t.evaluate(problem.evaluate(x)).jac.toarray() for t in problem.constraints}
+        finally:
+            Layout.column_mask = keep
+        for name, jac in masked.items():
+            np.testing.assert_array_equal(jac, full[name], err_msg=name)
+        assert any(np.count_nonzero(masked[n]) < masked[n].size for n in masked)
+
+
+def test_a_pattern_that_only_stands_builds_its_problem():
+    """``[LST]``: no free foot point (no clearance rows) and no single support; terms without rows keep their
+    (0, 13) masks and (0, n) Jacobians (it raised in ``Evaluation.local`` and ``Layout.column_mask`` before)."""
+    from pipeline.ipopt_backend import _structure
+    from pipeline.predict import build_problem
+    from pipeline.scenario import parse_scenario
+
+    doc = {"name": "stand", "stepping": {"pattern": ["LST"], "total_time": 1.0},
+           "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}], "samples_per_stage": 6}
+    problem, x0, _ = build_problem(parse_scenario(doc, "inline"))
+    rows, cols, blocks = _structure(problem)
+    values = problem.constraint_values(x0)
+    assert any(count == 0 for _, _, count in blocks)
+    assert all(tv.jac.shape == (count, problem.layout.n) for (_, tv, _, _), (_, _, count) in
+               zip(values, blocks, strict=True))
+
+
 def test_every_term_builds_its_jacobian_on_the_pattern_it_declares():
     """``ipopt_backend._values_on`` hands IPOPT a Jacobian's data as it is only when its CSR pattern is the
     declared one; otherwise it reads entry by entry (correct, but slow: the steady rows of before, a sum of two

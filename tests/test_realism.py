@@ -172,21 +172,31 @@ def test_a_pause_mid_walk_is_left_out_of_the_speeds(tmp_path):
 
 
 def test_the_ankle_push_off_is_read_at_each_toe_off():
-    """The swinging foot's ankle at the instant its single support begins: an ankle that plantarflexes steadily,
-    ``-0.1 t`` rad (a cubic reproduces a line), reads ``0.1 T_j`` at the toe-offs ``T_j``; the figure is the
-    weakest of the steady steps', the first (the walk has no standing stage).  The control: a figure read at the
-    stage ends instead would be larger by 0.1 x the single support's duration."""
+    """The swinging foot's ankle at the instant its single support begins.  The right ankle dorsiflexes
+    steadily, ``0.1 t - 0.2`` rad, the left one plantarflexes, ``-0.1 t`` rad (a cubic reproduces a line): at
+    each toe-off ``T_j`` the figure reads the foot that leaves the ground, and reports the weakest push-off over
+    the steady steps (the walk has no standing stage).  Controls: the stance foot's ankle, or the value at the
+    stage's end, would give another number."""
     motion, _, problem = _motion(lambda t: 1.0 * t)
     greville = np.array([motion.knots[i + 1:i + 4].mean() for i in range(len(motion.ctrl))])
     ctrl = motion.ctrl.copy()
-    for s in "rl":
-        ctrl[:, motion.body.coordinate_index(f"{s}_ankle")] = -0.1 * greville
+    ankle = {"r": lambda t: 0.1 * t - 0.2, "l": lambda t: -0.1 * t}
+    for s, fn in ankle.items():
+        ctrl[:, motion.body.coordinate_index(f"{s}_ankle")] = fn(greville)
     moved = Motion(motion.scenario, motion.body, motion.knots, ctrl, motion.durations, motion.per_stage)
     kin = Kinematics(motion.body)
     r = realism(moved, kin, ZMPModel.on_slope(kin, problem.scenario.slope, ()))
-    singles = [j for j, st in enumerate(motion.stages) if st.support == "SS"]
-    toe_off = motion.stage_times[singles[0]]
-    assert r["ankle_pushoff"]["value"] == pytest.approx(np.degrees(0.1 * toe_off), abs=1e-9)
-    assert r["ankle_pushoff"]["outside"] is True                                    # 0.4-ish deg, not 15-20
-    later = np.degrees(0.1 * motion.stage_times[singles[0] + 1])
-    assert abs(r["ankle_pushoff"]["value"] - later) > 1.0
+    pushoff, stance, at_end = [], [], []
+    for j, st in enumerate(motion.stages):
+        if st.support != "SS" or j == 0:
+            continue
+        (swing,) = {"r", "l"} - {p[0].lower() for p in st.contact}
+        (other,) = {"r", "l"} - {swing}
+        t0, t1 = motion.stage_times[j], motion.stage_times[j + 1]
+        pushoff.append(-np.degrees(ankle[swing](t0)))
+        stance.append(-np.degrees(ankle[other](t0)))
+        at_end.append(-np.degrees(ankle[swing](t1)))
+    assert r["ankle_pushoff"]["value"] == pytest.approx(min(pushoff), abs=1e-9)
+    assert r["ankle_pushoff"]["outside"] is True
+    assert abs(min(stance) - min(pushoff)) > 1.0 and abs(min(at_end) - min(pushoff)) > 1.0
+    assert int(np.argmin(pushoff)) != 0              # the weakest is not the first step's: a min, not the first

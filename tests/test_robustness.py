@@ -300,20 +300,21 @@ def _direct_from(scenario, seed):
     return result
 
 
-@pytest.mark.parametrize("factor", [ipopt_backend.MONOTONE_MU_FACTOR, 0.1])
-def test_pickup_250_without_its_strength_limit_reaches_one_motion_from_every_start(factor, monkeypatch):
+def test_pickup_250_without_its_strength_limit_reaches_one_motion_from_every_start():
     """pickup-250 with ``strength_limit: 0``: its full phase starts about 2000 x its tolerance off.  With IPOPT's
-    monotone fall-back at 0.1 x the average complementarity it stayed at mu ~ 0.25 for 40 iterations, wandered up
-    to 2e4 x its tolerance and ended, from starts 1e-9 apart, at four optima 4.71-5.28 (the control; with the
-    stands' margins at 2 cm one of four stalled); at ``MONOTONE_MU_FACTOR`` (0.03) every start reaches the same
-    motion (measured: 3.6380-3.6384, the 0.99 strength limit's own optimum being 3.664)."""
-    monkeypatch.setattr(ipopt_backend, "MONOTONE_MU_FACTOR", factor)
+    monotone fall-back at 0.1 x the average complementarity (the default until 2026-12-18) it stayed at mu ~ 0.25
+    for 40 iterations, wandered up to 2e4 x its tolerance and ended, from five starts 1e-9 apart, at four optima
+    of cost 4.71-5.28 (with the stands' margins at 2 cm one of four stalled); at ``MONOTONE_MU_FACTOR`` (0.03)
+    every start reaches the same motion (measured: 3.6380-3.6384, the 0.99 strength limit's own optimum being
+    3.664).  The old factor is not run as a control here: which optima its chaotic path reaches depends on the
+    rounding, so a control asserting a spread could pass or fail by chance on another machine."""
     sc = load_scenario("pickup-250")
     sc = replace(sc, formulation={**sc.formulation, "strength_limit": 0.0})
     results = [_direct_from(sc, seed) for seed in (None, 1, 2)]
     costs = [r.cost for r in results]
-    same = all(r.converged for r in results) and (max(costs) - min(costs)) < 5e-3 * min(costs)
-    assert same == (factor != 0.1), costs
+    assert all(r.converged for r in results), [r.status.value for r in results]
+    assert max(costs) - min(costs) < 5e-3 * min(costs), costs
+    assert max(costs) < 3.70, costs                # the good optimum, not one of the old path's (4.7-5.3)
 
 
 def test_the_stall_rule_waits_its_whole_window():

@@ -38,7 +38,7 @@ class Boundary(Term):
     def depends(self):
         """A point's position depends on the pelvis and the joints of its chain only."""
         kin = self.problem.kin
-        return kin.dependence([kin.index[point] for point, *_ in self._items()]).reshape(len(self._items()), -1)
+        return kin.dependence([kin.index[point] for point, *_ in self._items()])
 
     def evaluate(self, ev):
         items = self._items()

@@ -79,7 +79,7 @@ class TrunkClearance(Term):
         kin = self.problem.kin
         line = kin.dependence([kin.index[p] for p in TRUNK_LINE]).any(axis=0)
         held = kin.dependence([kin.index[p] for p in points]) | line          # (points, 13)
-        return np.repeat(held, len(instants), axis=0).reshape(len(rows), -1)
+        return np.repeat(held, len(instants), axis=0)
 
     def depends(self):
         """A row depends on the trunk line's and its holding point's chains only."""

@@ -60,10 +60,10 @@ class _PointRows(Term):
         pr = self.problem
         _, names = self._layout()
         feet = pr.body.foot_points
-        return pr.kin.dependence([pr.kin.index[feet[name]] for name in names]).reshape(len(names), -1)
+        return pr.kin.dependence([pr.kin.index[feet[name]] for name in names])
 
     def depends(self):
-        """A foot point's rows depend on the pelvis and its leg's joints only (``Kinematics.dependence``)."""
+        """A foot point's rows depend on the pelvis, the trunk and its leg's joints only (``Kinematics.dependence``)."""
         return self._depends
 
     def _values(self, ev: Evaluation, component: str):

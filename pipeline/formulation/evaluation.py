@@ -98,8 +98,9 @@ class Evaluation:
         zero = np.zeros_like(gq)
         g = np.stack([gq, zero if gqd is None else gqd, zero if gqdd is None else gqdd], axis=1)   # (R, 3, 13)
         v = np.matmul(self._basis3[rows].transpose(0, 2, 1), g)                                     # (R, 4, 13)
-        t = np.matmul(g.reshape(len(rows), 1, -1), self._dcurve3[rows])[:, 0]                      # (R, W)
-        return self.problem.sample_columns[rows], np.concatenate([v.reshape(len(rows), -1), t], axis=1)
+        t = np.matmul(g.reshape(len(rows), 1, g.shape[1] * g.shape[2]), self._dcurve3[rows])[:, 0]      # (R, W)
+        flat = v.reshape(len(rows), v.shape[1] * v.shape[2])                                       # (R, 52)
+        return self.problem.sample_columns[rows], np.concatenate([flat, t], axis=1)
 
     def chain(self, rows: np.ndarray, gq: np.ndarray, gqd: np.ndarray | None = None,
               gqdd: np.ndarray | None = None, depends: np.ndarray | None = None) -> sparse.csr_array:

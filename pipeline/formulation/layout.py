@@ -109,7 +109,8 @@ class Layout:
         (R, 13) bool only: those coordinates of its four control points, and every end time (the basis moves
         with them).  The order stays ``row_columns``'s, so a kept row is still a canonical CSR row."""
         depends = np.asarray(depends, bool)
-        ctrl = np.broadcast_to(depends[:, None, :], (len(depends), ACTIVE, self.n_coord)).reshape(len(depends), -1)
+        ctrl = np.broadcast_to(depends[:, None, :], (len(depends), ACTIVE, self.n_coord)).reshape(
+            len(depends), ACTIVE * self.n_coord)
         return np.concatenate([ctrl, np.ones((len(depends), self.time_width), bool)], axis=1)
 
     @functools.cached_property

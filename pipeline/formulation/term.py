@@ -5,8 +5,9 @@ from one shared ``Evaluation`` and declares everything the rest of the
 program needs to know about it: its name and unit, whether it is a cost or a
 constraint, the scale the solver divides its rows by, the violation it
 tolerates, which samples its rows belong to and which columns of the design
-vector each row may touch (``structure``: its samples' local columns, or
-all of them when ``dense``), its bounds (constraints), its Gauss-Newton curvature and
+vector each row may touch (``structure``: its samples' local columns, in the
+coordinates the row can depend on, ``depends``, or all of them when
+``dense``), its bounds (constraints), its Gauss-Newton curvature and
 the weight option that switches it on (costs).  ``register`` adds a class to
 ``REGISTRY``: the problem, the solver's scaling and feasibility test, the
 result files, the scenario schema and the derivative tests all read it.
