@@ -14,4 +14,6 @@ required_friction: null               # largest |F_t| / F_n of the filtered grou
 fell: false
 replay_completed: true
 cop_zmp_rms_unfiltered_m: .inf        # reported only
+joint_range_excess_rad: 1.0e-3        # the plan, at the replay's steps: largest excursion past a joint's range [rad]
+replay_joint_range_excess_rad: .inf   # reported only: the same of the replayed motion (MuJoCo's limits are off)
 contact_friction_max: .inf            # reported only: largest |F_t / F_n| of one contact

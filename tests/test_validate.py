@@ -180,6 +180,43 @@ def test_a_push_replayed_on_a_slippery_floor_slides_and_fails(push_dir, tmp_path
     assert "slip_max_m" in failed, failed          # (the realized |F_t|/F_n cannot exceed the floor's 0.3)
 
 
+def test_a_plan_past_a_joints_range_fails(push_dir, tmp_path):
+    """Negative control of ``joint_range_excess_rad``: the replay runs without MuJoCo's joint limits (a plan
+    that holds a joint at its bound met a stiff stop there; ``validate.replay``), so the ranges are checked on
+    the plan.  push-250's left ankle moved 0.05 rad past its dorsiflexion limit (in a consistent directory)
+    fails it; the positive control above has 0 there."""
+    from pipeline.body import COORDINATES
+    from validate.compare import joint_range_excess, validate_plan
+
+    run = _copy(push_dir, tmp_path / "past")
+    body = load_plan(push_dir).body
+    ankle = COORDINATES.index("l_ankle")
+    ctrl = np.load(run / "solution.npz")["control_points"].copy()
+    ctrl[:, ankle] += body.upper[ankle] + 0.05 - ctrl[:, ankle].max()
+    _rewrite_solution(run, control_points=ctrl)
+    plan = load_plan(run)
+    q = plan.state(np.linspace(0.0, plan.total_time, 2001))[0]
+    assert joint_range_excess(body, q) == pytest.approx(0.05, abs=2e-3)
+    assert joint_range_excess(body, load_plan(push_dir).state(np.linspace(0.0, plan.total_time, 2001))[0]) == 0.0
+    validation = validate_plan(plan)
+    assert "joint_range_excess_rad" in validation.failed(), validation.failed()
+
+
+def test_joint_range_excess_reads_both_bounds_and_skips_free_coordinates():
+    from pipeline.body import COORDINATES, load_body
+    from validate.compare import joint_range_excess
+
+    body = load_body()
+    q = np.clip(np.zeros((3, len(COORDINATES))), body.lower, body.upper)
+    assert joint_range_excess(body, q) == 0.0
+    knee = COORDINATES.index("r_knee")
+    q[1, knee] = body.lower[knee] - 0.2
+    q[2, COORDINATES.index("pelvis_x")] = 1e6                       # no range: free
+    assert joint_range_excess(body, q) == pytest.approx(0.2)
+    q[0, knee] = body.upper[knee] + 0.3
+    assert joint_range_excess(body, q) == pytest.approx(0.3)
+
+
 @pytest.mark.parametrize("name", ["walk", "push-250"])
 def test_run_optimizes_then_validates_end_to_end(name, tmp_path):
     """The issue's CI requirement: optimize + validate from the scenario name, every check passing."""

@@ -123,7 +123,8 @@ def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
 
 
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
-    """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay."""
+    """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay; the plan's and
+    the replay's excursions past the joint ranges (``joint_range_excess``)."""
     weight = plan.body.weight
     use = rec.t > SETTLE_S
     if not np.any(use):                                   # a replay stopped within the settling window
@@ -163,7 +164,19 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "fell": bool(np.any(rec.fell)),
             "replay_completed": rec.diverged_at_s is None,
             "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2))) if np.any(raw_loaded)
-            else float("nan")}
+            else float("nan"),
+            "joint_range_excess_rad": joint_range_excess(body, rec.q_ref),
+            "replay_joint_range_excess_rad": joint_range_excess(body, rec.q)}
+
+
+def joint_range_excess(body, q: np.ndarray) -> float:
+    """Largest excursion [rad, or m] of the coordinates ``q`` (n, 13) beyond the body model's ranges (Eq. 17;
+    the coordinates without a range are free); 0 within them.  On the plan it is the joint-range check (the
+    replay's MuJoCo limits are off, ``replay``'s docstring); on the replay, how far tracking took a joint past
+    its range (reported)."""
+    ranged = np.isfinite(body.lower) & np.isfinite(body.upper)
+    past = np.maximum(q[:, ranged] - body.upper[ranged], body.lower[ranged] - q[:, ranged])
+    return float(np.max(past, initial=0.0)) if past.size else 0.0
 
 
 def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:

@@ -15,6 +15,18 @@ their sites every step; slopes come from the model's rotated gravity.  The
 model's position servos are neutralized (their target follows the joint) so
 that all joint feedback is the one above; the implicit integration of their
 damping is compensated.
+
+MuJoCo's joint-limit constraints are off during the replay (``mjDSBL_LIMIT``,
+in the simulation and the controller's inverse dynamics alike; the MJCF keeps
+the ranges): a plan uses a joint's whole range where it must (the heavy
+pushes hold the stance ankle at its dorsiflexion limit for a third of the
+motion), its feed-forward torques know no limit force, and the replayed
+joint, a few mrad past the bound by tracking error, met a stiff stop that
+the plan never asked for: a 550 N push's stance ankle chattered at 15 Hz
+there and moved the CoP 3 cm (CoP-ZMP RMS in single support 12.4 mm; 6.2 mm
+with the limits off).  The ranges are checked on the plan itself instead
+(``compare.joint_range_excess``), and how far the replay strays past them is
+reported.
 """
 
 from __future__ import annotations
@@ -119,7 +131,9 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     points = np.zeros((n + 1, 4, 2))
     f6 = np.zeros(6)
     jacp = np.zeros((3, model.nv))
-    flags = model.opt.disableflags
+    flags = model.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_LIMIT      # see the module docstring
+    outer_flags = model.opt.disableflags
+    model.opt.disableflags = flags
     diverged = None
     bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
     mujoco.set_mju_user_warning(_swallow)     # MuJoCo's blow-up warning: counted in data.warning
@@ -170,6 +184,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
             mujoco.mj_step(model, data)
     finally:
         mujoco.set_mju_user_warning(None)
+        model.opt.disableflags = outer_flags
     grf_ref = np.column_stack([planned.tangential, planned.normal])
     m = n + 1 if diverged is None else diverged
     return ReplayRecord(t=t[:m], q=rec_q[:m], q_ref=q[:m], cop=cop[:m], grf=grf[:m], cop_moment=cop_moment[:m],
