@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pipeline.app.options import check_number, check_output, check_positive, check_range, parse_thresholds
 from pipeline.errors import InputError
 
 EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
@@ -22,19 +23,20 @@ def _cmd_model(args: argparse.Namespace) -> int:
     from pipeline.scenario import default_scenario, load_scenario
     from validate.mjcf import build_model, model_table, write_mjcf
 
+    check_output(args.output, "file")
     if args.scenario:
+        if any(v is not None for v in (args.body, args.mass, args.height, args.slope, args.friction)):
+            raise InputError("command line", "--body/--mass/--height/--slope/--friction",
+                             "give either a scenario (its body and ground) or body/ground options, not both")
         scenario = load_scenario(args.scenario)
-        if any(v is not None for v in (args.mass, args.height, args.slope, args.friction)):
-            raise InputError("command line", "--mass/--height/--slope/--friction",
-                             "give either a scenario or body/ground options, not both")
     else:
         from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG
         from pipeline.scenario import MAX_SLOPE_RAD
-        _check_range("--mass", args.mass, MASS_RANGE_KG)
-        _check_range("--height", args.height, HEIGHT_RANGE_M)
-        _check_range("--slope", args.slope, (-MAX_SLOPE_RAD, MAX_SLOPE_RAD))
-        _check_range("--friction", args.friction, (1e-6, 10.0))
-        scenario = default_scenario(args.body, args.mass, args.height,
+        check_range("--mass", args.mass, MASS_RANGE_KG)
+        check_range("--height", args.height, HEIGHT_RANGE_M)
+        check_range("--slope", args.slope, (-MAX_SLOPE_RAD, MAX_SLOPE_RAD))
+        check_range("--friction", args.friction, (1e-6, 10.0))
+        scenario = default_scenario(args.body or "human13", args.mass, args.height,
                                     0.0 if args.slope is None else args.slope,
                                     1.0 if args.friction is None else args.friction)
     body = scenario.body()
@@ -61,8 +63,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pipeline.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    _check_positive("--max-iterations", args.max_iterations)
+    check_positive("--max-iterations", args.max_iterations)
     out = args.output or f"runs/{scenario.name}"
+    check_output(out, "directory")
     verbose, quiet = args.verbose, args.quiet
 
     def log(rec):
@@ -92,22 +95,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from pipeline.app.run import validate_directory
     from validate.compare import DEFAULT_THRESHOLDS
 
-    thresholds = {}
-    for item in args.threshold or []:
-        name, _, value = item.partition("=")
-        if name not in DEFAULT_THRESHOLDS or not value:
-            raise InputError("command line", "--threshold", f"expected NAME=VALUE with NAME one of "
-                             f"{', '.join(DEFAULT_THRESHOLDS)}, got {item!r}")
-        try:
-            if isinstance(DEFAULT_THRESHOLDS[name], bool):
-                if value.lower() not in ("true", "false"):
-                    raise ValueError(value)
-                thresholds[name] = value.lower() == "true"
-            else:
-                thresholds[name] = float(value)
-        except ValueError:
-            wanted = "true or false" if isinstance(DEFAULT_THRESHOLDS[name], bool) else "a number"
-            raise InputError("command line", f"--threshold {name}", f"expected {wanted}, got {value!r}") from None
+    thresholds = parse_thresholds(args.threshold or [], DEFAULT_THRESHOLDS)
     validation, _ = validate_directory(args.directory, thresholds)
     print(f"{'check':<32} {'value':>12} {'threshold':>12}  result")
     for c in validation.checks:
@@ -153,8 +141,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from validate.plan import load_plan
-    from validate.report.render import render_video
+    from validate.report.render import MAX_FPS, MAX_PIXELS, render_video
 
+    check_output(args.output, "file")
+    check_number("--fps", args.fps, MAX_FPS)
+    check_number("--width", args.width, MAX_PIXELS)
+    check_number("--height", args.height, MAX_PIXELS)
     info = render_video(load_plan(args.directory), args.output, source=args.source, fps=args.fps,
                         width=args.width, height=args.height)
     print(f"wrote {args.output}: {info['frames']} frames, {info['width']}x{info['height']} at {info['fps']:g} fps "
@@ -166,6 +158,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from pipeline.motion import load_motion
     from validate.report.export import export
 
+    if args.output:
+        check_output(args.output, "file")
     path = export(load_motion(args.directory), args.format, args.rate, args.output)
     print(f"wrote {path}")
     return EXIT_OK
@@ -191,10 +185,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from pipeline.app.sweep import SweepOptions, run_sweep
     from pipeline.app.sweepfile import load_sweep
 
-    _check_positive("--max-iterations", args.max_iterations)
+    check_positive("--max-iterations", args.max_iterations)
     if args.point_timeout is not None and not args.point_timeout > 0:
         raise InputError("command line", "--point-timeout", f"expected seconds > 0, got {args.point_timeout:g}")
-    _check_positive("--workers", args.workers)
+    check_positive("--workers", args.workers)
     if args.serial and (args.scheduler or args.scheduler_file or args.workers):
         raise InputError("command line", "--serial", "runs in this process: give no --scheduler, --scheduler-file "
                          "or --workers with it")
@@ -203,6 +197,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                          "--scheduler-file FILE')")
     sweep = load_sweep(args.sweep)
     out = Path(args.output or f"runs/{sweep.name}")
+    check_output(out, "directory")
     options = SweepOptions(validate=not args.no_validate, report=not args.no_report, warm_start=args.warm_start,
                            backend=args.backend, max_iterations=args.max_iterations,
                            point_timeout_s=args.point_timeout)
@@ -307,16 +302,6 @@ def _print_violation_report(summary: dict, stream) -> None:
         print(violation_table(summary[key], names, summary["tolerances"], units), file=stream)
 
 
-def _check_positive(option: str, value: int | None) -> None:
-    if value is not None and value < 1:
-        raise InputError("command line", option, f"expected a positive integer, got {value}")
-
-
-def _check_range(option: str, value, bounds) -> None:
-    if value is not None and not bounds[0] <= value <= bounds[1]:
-        raise InputError("command line", option, f"expected a value in [{bounds[0]:g}, {bounds[1]:g}], got {value:g}")
-
-
 def _optimize_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``optimize`` (and ``run``)."""
     from pipeline.scenario import BACKENDS
@@ -349,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("model", help="write the MJCF model of a body (and scenario) and print a table")
     p.add_argument("scenario", nargs="?", help="scenario name or YAML file (default: the body model's defaults)")
     p.add_argument("-o", "--output", default="model.xml", help="MJCF file to write [model.xml]")
-    p.add_argument("--body", default="human13", help="body model name or YAML file [human13]")
+    p.add_argument("--body", help="body model name or YAML file, without a scenario [human13]")
     p.add_argument("--mass", type=float, help="body mass in kg [model default]")
     p.add_argument("--height", type=float, help="body height in m [model default]")
     p.add_argument("--slope", type=float, help="ground slope in rad [0]")

@@ -60,6 +60,8 @@ STAGE_TYPES = ("LDS", "LSS", "RDS", "RSS", "LST", "RST")
 NEXT_STAGE = {"LDS": ("LSS", "LST"), "LSS": ("RDS", "RST"), "RDS": ("RSS", "RST"), "RSS": ("LDS", "LST"),
               "LST": ("LSS",), "RST": ("RSS",)}
 STANDING_STAGES = ("LST", "RST")
+#: The stages on both feet: a pattern needs one (a single-support stage alone never sets its swing foot down).
+DOUBLE_SUPPORT = ("LDS", "RDS", "LST", "RST")
 #: Support kinds (``Stage.support``) and their default duration bounds [s].  A standing stage lasts at least
 #: 0.3 s: a person starting to walk from standing first shifts the centre of pressure back and toward the swing
 #: foot for about 0.3-0.6 s (the anticipatory postural adjustments of gait initiation; Crenna & Frigo 1991,
@@ -67,6 +69,10 @@ STANDING_STAGES = ("LST", "RST")
 #: minimum, and walks and a push from standing started so abruptly that their replays left the ZMP by 16-51 cm
 #: in the first 30 ms (cop_zmp_max_m failed); with 0.3 s they validate.
 DURATION_DEFAULTS = {"DS": (0.05, 0.4), "SS": (0.3, 0.9), "ST": (0.3, 1.5)}
+#: The shortest stage duration a scenario may allow [s]: 1 ms, far below any real support phase (a fast walk's
+#: double support lasts about 0.05 s) and well above the splines' own floor (``MIN_DURATION_S`` of
+#: ``pipeline.formulation.evaluation``); a bound of 1e-9 s is a typo, not a gait.
+MIN_STAGE_DURATION_S = 1e-3
 #: The most samples per stage a scenario may ask for (and the between-samples refinement may use).
 MAX_SAMPLES_PER_STAGE = 100
 BACKENDS = ("ipopt", "scipy-slsqp", "nlopt-slsqp")
@@ -325,6 +331,10 @@ def _parse_stepping(r: Reader, doc: object):
     d = r.mapping(doc, "stepping", {"pattern", "duration_bounds", "total_time"}, {"pattern"})
     items = r.sequence(d["pattern"], "stepping.pattern", min_length=1)
     pattern = tuple(r.string(s, f"stepping.pattern[{i}]", list(STAGE_TYPES)) for i, s in enumerate(items))
+    if len(pattern) == 1 and pattern[0] not in DOUBLE_SUPPORT:
+        raise r.fail("stepping.pattern", f"a pattern of one single-support stage ({pattern[0]}) gives its swing "
+                     f"foot no place on the ground; expected a stage on both feet ({', '.join(DOUBLE_SUPPORT)}) "
+                     f"in the pattern, e.g. [{pattern[0][0]}DS, {pattern[0]}, {MIRROR_STAGE[pattern[0]][0]}DS]")
     for i in range(1, len(pattern)):
         if pattern[i] not in NEXT_STAGE[pattern[i - 1]]:
             raise r.fail(f"stepping.pattern[{i}]", f"after {pattern[i - 1]} expected "
@@ -335,8 +345,11 @@ def _parse_stepping(r: Reader, doc: object):
     for kind, default in DURATION_DEFAULTS.items():
         f = f"stepping.duration_bounds.{kind}"
         pair = r.sequence(bd.get(kind, list(default)), f, length=2)
-        lo = r.number(pair[0], f"{f}[0]", 0.0, 10.0, low_open=True)
-        hi = r.number(pair[1], f"{f}[1]", 0.0, 10.0, low_open=True)
+        lo, hi = (r.number(pair[k], f"{f}[{k}]", 0.0, 10.0, low_open=True) for k in (0, 1))
+        for k, value in enumerate((lo, hi)):
+            if value < MIN_STAGE_DURATION_S:
+                raise r.fail(f"{f}[{k}]", f"expected a stage duration >= {MIN_STAGE_DURATION_S:g} s "
+                             f"({1000 * MIN_STAGE_DURATION_S:g} ms), got {value:g}")
         if lo > hi:
             raise r.fail(f, f"expected min <= max, got [{lo:g}, {hi:g}]")
         bounds[kind] = (lo, hi)

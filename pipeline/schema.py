@@ -104,7 +104,11 @@ class Reader:
             value = float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(field, f"expected a number, got {describe(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:                   # an integer beyond any float (400 digits)
+            raise self.fail(field, f"expected a finite number, got an integer of about "
+                            f"{int(value.bit_length() * 0.30103) + 1} digits (beyond any float)") from None
         if not math.isfinite(x):
             raise self.fail(field, f"expected a finite number, got {value!r}")
         if low is not None and (x < low or (low_open and x <= low)):

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
 import yaml
 
+from pipeline.errors import InputError
 from pipeline.scenario import parse_scenario, scenario_path
 
 WALK = yaml.safe_load(scenario_path("walk").read_text())
@@ -107,6 +109,13 @@ def test_a_target_no_body_can_reach_is_an_input_error(tmp_path, capsys):
     ("mass: 80.0", "mass: !!timestamp never", "invalid YAML"),
     ("samples_per_stage: 10", "samples_per_stage: 10\nsamples_per_stage: 12", "samples_per_stage: given twice"),
     ("mass: 80.0", "mass: 80.0, mass: 60.0", "mass: given twice (on line"),
+    ("mass: 80.0", "mass: " + "9" * 400, "body.mass: expected a finite number"),          # beyond any float
+    ("slope: 0.0", "slope: -" + "9" * 400, "ground.slope: expected a finite number"),
+    ("x: 2.0", "x: " + "9" * 400, "boundary[1].x: expected a finite number"),
+    ("loads: []", "loads: [{point: shoulder, force: [" + "9" * 400 + ", 0]}]", "loads[0].force[0]: expected a finite"),
+    ("[LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]", "[LSS]", "stepping.pattern: a pattern of one single-support"),
+    ("DS: [0.08, 0.4]", "DS: [1.0e-9, 1.0e-9]", "duration_bounds.DS[0]: expected a stage duration >= 0.001 s"),
+    ("DS: [0.08, 0.4]", "DS: [1.0e-300, 1.0e-300]", "duration_bounds.DS[0]: expected a stage duration >= 0.001"),
 ])
 def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
     from pipeline.cli import main
@@ -158,3 +167,124 @@ def test_a_built_in_name_beside_a_directory_of_that_name_is_the_built_in(tmp_pat
     (tmp_path / "walk").mkdir()
     monkeypatch.chdir(tmp_path)
     assert load_scenario("walk").name == "walk"
+
+
+def test_a_one_stage_pattern_on_both_feet_still_parses():
+    """Control of the one-stage check: only a lone single-support stage (its swing foot never down) is refused."""
+    for stage in ("LDS", "LST"):
+        doc = {**WALK, "stepping": {"pattern": [stage], "total_time": None}}
+        assert parse_scenario(doc, "one.yaml").pattern == (stage,)
+    with pytest.raises(InputError, match=r"stepping\.pattern: .*expected a stage on both feet"):
+        parse_scenario({**WALK, "stepping": {"pattern": ["RSS"], "total_time": None}}, "one.yaml")
+
+
+@pytest.mark.parametrize("command,kind", [
+    (["optimize", "walk", "-o", "{file}"], "is a file; expected a directory"),
+    (["run", "walk", "-o", "{file}"], "is a file; expected a directory"),
+    (["optimize", "walk", "-o", "{file}/sub"], "is a file; expected a directory"),
+    (["model", "-o", "{dir}"], "is a directory; expected a file"),
+    (["model", "-o", "{file}/model.xml"], "is a file; expected a directory"),
+    (["export", "{dir}", "--format", "csv", "-o", "{dir}"], "is a directory; expected a file"),
+    (["render", "{dir}", "-o", "{dir}"], "is a directory; expected a file"),
+    (["sweep", "{sweep}", "-o", "{file}"], "is a file; expected a directory"),
+])
+def test_an_output_path_of_the_wrong_kind_is_refused_before_any_work(tmp_path, capsys, monkeypatch, command, kind):
+    """``-o`` naming a file where a directory goes (or the reverse) is one line, exit 2, before the solve."""
+    import pipeline.app.run
+    from pipeline.cli import main
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("solved before checking -o")
+
+    monkeypatch.setattr(pipeline.app.run, "optimize_to", no_solve)
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "adir").mkdir()
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text("base: walk\naxes: {body.mass: [70, 80]}\n")
+    args = [a.format(file=tmp_path / "afile", dir=tmp_path / "adir", sweep=sweep) for a in command]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "-o " in err and kind in err and "Traceback" not in err
+    assert (tmp_path / "afile").read_text() == "" and not list((tmp_path / "adir").iterdir())
+
+
+def test_a_truncated_replay_or_a_validation_file_of_the_wrong_shape_is_named(tmp_path):
+    """replay.npz that is no zip, validation.json holding a list: InputError naming the file (report, render)."""
+    from types import SimpleNamespace
+
+    from validate.report.figures import _read_replay, _read_validation
+    from validate.report.render import motion_frames
+
+    replay = tmp_path / "replay.npz"
+    np.savez(replay, t=np.linspace(0, 1, 5), cop=np.zeros(5), q=np.zeros((5, 13)))
+    replay.write_bytes(replay.read_bytes()[:40])
+    with pytest.raises(InputError, match=r"replay\.npz: unreadable or truncated"):
+        _read_replay(replay)
+    with pytest.raises(InputError, match=r"replay\.npz: unreadable or truncated"):
+        motion_frames(SimpleNamespace(directory=tmp_path, body=None), "replay", 30.0)
+    np.savez(replay, t=np.linspace(0, 1, 5), cop=np.zeros(3))
+    with pytest.raises(InputError, match=r"replay\.npz: cop: expected one value per time"):
+        _read_replay(replay)
+    validation = tmp_path / "validation.json"
+    for text, field in (("[]", "(document): expected a mapping"), ('{"checks": "x"}', "checks: expected a mapping"),
+                        ('{"checks": {"cop_zmp_rms_m": {"value": "big"}}}', "checks.cop_zmp_rms_m.value")):
+        validation.write_text(text)
+        with pytest.raises(InputError, match=re.escape(f"validation.json: {field}")):
+            _read_validation(validation)
+    validation.write_text('{"passed": true, "checks": {"cop_zmp_rms_m": {"value": 0.01, "threshold": 0.02}}}')
+    assert _read_validation(validation)["passed"]
+
+
+@pytest.mark.parametrize("option,value", [("--fps", "nan"), ("--fps", "0"), ("--fps", "-5"), ("--fps", "inf"),
+                                          ("--height", "-5"), ("--width", "0"), ("--width", "100000")])
+def test_render_numbers_must_be_finite_and_positive(tmp_path, capsys, option, value):
+    from pipeline.cli import main
+
+    assert main(["render", str(tmp_path), "-o", str(tmp_path / "v.gif"), option, value]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"command line: {option}: expected" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("value", ["nan", "-1", "inf", "-inf"])
+def test_a_validate_threshold_must_be_finite_and_not_negative(tmp_path, capsys, value):
+    from pipeline.cli import main
+
+    assert main(["validate", str(tmp_path), "--threshold", f"cop_zmp_rms_m={value}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--threshold cop_zmp_rms_m: expected a finite number >= 0" in err
+
+
+def test_model_takes_body_options_without_a_scenario_only_and_honours_body(tmp_path, capsys):
+    """``model SCENARIO --body B`` is refused (the scenario names its body); ``model --body B`` uses B."""
+    from pipeline.body import model_path
+    from pipeline.cli import main
+
+    assert main(["model", "walk", "--body", "other.yaml", "-o", str(tmp_path / "m.xml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--body" in err and "not both" in err
+    assert not (tmp_path / "m.xml").exists()
+    model = yaml.safe_load(model_path("human13").read_text())
+    model["defaults"]["mass"] = 65.0
+    body_file = tmp_path / "light.yaml"
+    body_file.write_text(yaml.safe_dump(model))
+    assert main(["model", "--body", str(body_file), "-o", str(tmp_path / "m.xml")]) == 0
+    assert "total mass 65.000 kg" in capsys.readouterr().out
+
+
+def test_a_sweep_figure_naming_no_column_is_refused_with_the_valid_names(tmp_path, capsys):
+    from pipeline.app.sweepfile import load_sweep
+    from pipeline.cli import main
+
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text("base: pickup-250\naxes: {body.mass: [70, 80], ground.friction: [0.8, 1.0]}\n"
+                     "figure: peak_torqe_max_Nm\n")
+    assert main(["sweep", str(sweep), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "figure: unknown value 'peak_torqe_max_Nm'" in err
+    assert "did you mean 'peak_torque_max_Nm'" in err and "validation.cop_zmp_rms_m" in err
+    assert not (tmp_path / "out").exists()
+    for figure in ("peak_torque_Nm.r_knee", "validation.cop_zmp_rms_m", "object.box.inertial_force_peak_N",
+                   "stage_duration_s[0]", "step_length_m[0]", "ground.friction"):
+        sweep.write_text(f"base: pickup-250\naxes: {{body.mass: [70, 80], ground.friction: [0.8, 1.0]}}\n"
+                         f"figure: {figure}\n")
+        assert load_sweep(sweep).figure == figure

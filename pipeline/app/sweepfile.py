@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pipeline.app.sweeptable import figure_columns
 from pipeline.errors import InputError
 from pipeline.results import scenario_dict
 from pipeline.scenario import Scenario, builtin_names, check_name, parse_scenario, scenario_path
@@ -109,7 +110,17 @@ def load_sweep(path) -> Sweep:
     figure = r.string(top.get("figure", DEFAULT_FIGURE), "figure")
     points = tuple(_point(r, i, values, position, base_doc, name, source, axes)
                    for i, (values, position) in enumerate(_combinations(axes, mode)))
+    r.string(figure, "figure", figure_columns(axes, _distinct_layouts(points)))
     return Sweep(name=name, source=source, base=str(base_file), mode=mode, axes=axes, points=points, figure=figure)
+
+
+def _distinct_layouts(points) -> list[Scenario]:
+    """One scenario per distinct body model, pattern and carried objects (what a row's columns depend on)."""
+    seen = {}
+    for p in points:
+        sc = p.scenario
+        seen.setdefault((sc.body_model, sc.pattern, tuple(ld.object for ld in sc.loads)), sc)
+    return list(seen.values())
 
 
 def _base_path(r: Reader, base: str, folder: Path) -> Path:

@@ -12,6 +12,41 @@ from pathlib import Path
 from pipeline.atomic import atomic_write_json, atomic_write_text
 from pipeline.body import STANDARD_GRAVITY
 
+#: The numeric figures of every point's row (``summary_row``, ``pipeline.app.sweep``'s ``point_wall_s``), and
+#: those of each carried object (``object.<name>.<key>``).
+ROW_FIGURES = ("iterations", "solve_s", "cost", "max_violation", "total_time_s", "peak_torque_max_Nm",
+               "peak_torque_max_Nm_per_kg", "trunk_lean_mean_deg", "trunk_lean_max_deg", "normal_force_min_N",
+               "friction_used", "ground_friction", "point_wall_s")
+OBJECT_FIGURES = ("mass_kg", "inertial_force_peak_N", "inertial_force_rms_N", "zmp_shift_peak_m")
+
+
+def figure_columns(axes, scenarios) -> list[str]:
+    """The numeric columns the rows of points with these scenarios get (what a sweep file's ``figure`` may
+    name), known before any solve: the axes, the row's figures, per stage, step, joint and carried object,
+    and the numeric checks of ``gaitzmp validate``."""
+    from pipeline.realism import TORQUE_JOINTS
+    from pipeline.scenario import VALIDATION_THRESHOLDS
+    from pipeline.stepping import footsteps
+    from pipeline.zmp import carried_objects
+
+    names = dict.fromkeys([*axes, "index", *ROW_FIGURES])
+    bodies: dict = {}
+    for sc in scenarios:
+        names.update(dict.fromkeys(f"stage_duration_s[{i}]" for i in range(len(sc.pattern))))
+        names.update(dict.fromkeys(f"step_length_m[{i}]" for i in range(len(footsteps(sc.pattern)) - 1)))
+        if sc.body_model not in bodies:
+            bodies[sc.body_model] = sc.body().actuated
+        actuated = bodies[sc.body_model]
+        names.update(dict.fromkeys(f"peak_torque_Nm.{j}" for j in actuated))
+        for joint in TORQUE_JOINTS:
+            if any(name.endswith(f"_{joint}") for name in actuated):
+                names.update(dict.fromkeys((f"peak_torque_Nm_per_kg.{joint}", f"strength_fraction.{joint}")))
+        for obj in carried_objects(sc.loads):
+            names.update(dict.fromkeys(f"object.{obj}.{key}" for key in OBJECT_FIGURES))
+    names.update(dict.fromkeys(f"validation.{check}" for check, limit in VALIDATION_THRESHOLDS.items()
+                               if not isinstance(limit, bool)))
+    return list(names)
+
 
 def summary_row(summary: dict, scenario) -> dict:
     """A point's figures from result.json's data: solve, stages, steps, peak torques, lean, ground forces,
@@ -40,7 +75,7 @@ def summary_row(summary: dict, scenario) -> dict:
     row["friction_used"] = between.get("friction_ratio_max")
     row["ground_friction"] = scenario.friction
     for obj in summary.get("objects", []):          # carried objects (pipeline.zmp.object_effects)
-        for key in ("mass_kg", "inertial_force_peak_N", "inertial_force_rms_N", "zmp_shift_peak_m"):
+        for key in OBJECT_FIGURES:
             row[f"object.{obj['name']}.{key}"] = obj[key]
     return row
 

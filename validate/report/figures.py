@@ -8,11 +8,13 @@ figure is drawn from the files of an output directory only (``solution.npz``,
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.schema import describe
 from validate.report.mpl import require_matplotlib
 from validate.report.mpl import save_figure as _save
 
@@ -128,12 +130,55 @@ def realism_figure(motion, figures: dict, path: Path) -> None:
     _save(fig, path)
 
 
+def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The replay's times [s] and CoP [m] from replay.npz (InputError naming the file when unreadable)."""
+    try:
+        with np.load(path) as z:
+            t, cop = np.asarray(z["t"], float), np.asarray(z["cop"], float)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(str(path), "", f"unreadable or truncated ({exc}); expected the replay.npz "
+                         "'gaitzmp validate' writes") from None
+    if t.ndim != 1 or cop.shape != t.shape:
+        raise InputError(str(path), "cop", f"expected one value per time (t {t.shape}), got {cop.shape}")
+    return t, cop
+
+
+def _read_validation(path: Path) -> dict:
+    """validation.json as 'gaitzmp validate' writes it: a mapping whose ``checks`` map each check to a mapping
+    (InputError naming the file otherwise)."""
+    import json
+
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise InputError(str(path), "", "not valid JSON") from None
+    except OSError as exc:
+        raise InputError(str(path), "", f"cannot read file ({exc.strerror or exc})") from None
+    if not isinstance(doc, dict):
+        raise InputError(str(path), "(document)", f"expected a mapping (written by 'gaitzmp validate'), "
+                         f"got {describe(doc)}")
+    checks = doc.get("checks", {})
+    if not isinstance(checks, dict):
+        raise InputError(str(path), "checks", f"expected a mapping of check name to its result, got "
+                         f"{describe(checks)}")
+    for name, check in checks.items():
+        if not isinstance(check, dict):
+            raise InputError(str(path), f"checks.{name}", f"expected a mapping (value, threshold, passed), got "
+                             f"{describe(check)}")
+        for key in ("value", "threshold"):
+            if not isinstance(check.get(key), (int, float, type(None))):
+                raise InputError(str(path), f"checks.{name}.{key}", f"expected a number, true/false or null, got "
+                                 f"{describe(check[key])}")
+    settle = doc.get("settle_s", 0.0)
+    if isinstance(settle, bool) or not isinstance(settle, (int, float)):
+        raise InputError(str(path), "settle_s", f"expected a number, got {describe(settle)}")
+    return doc
+
+
 def write_report(motion, frames: str = "spread") -> list[Path]:
     """Draw the figures of a motion's directory (the replay's CoP when ``replay.npz`` exists, realism.png when
     result.json has the realism figures) and report.html with all of them (``validate.report.html``).
     ``frames``: the chronophotograph's layout."""
-    import json
-
     from pipeline.kinematics import Kinematics
     from pipeline.stepping import support_points
     from pipeline.torques import joint_torques
@@ -142,18 +187,8 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
     require_matplotlib()
     d = Path(motion.directory)
     body, sc = motion.body, motion.scenario
-    validation = replay = None
-    if (d / "validation.json").is_file():
-        try:
-            validation = json.loads((d / "validation.json").read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            raise InputError(str(d / "validation.json"), "", "not valid JSON") from None
-    if (d / "replay.npz").is_file():
-        try:
-            with np.load(d / "replay.npz") as z:
-                replay = (np.asarray(z["t"], float), np.asarray(z["cop"], float))
-        except (OSError, ValueError, KeyError, EOFError) as exc:
-            raise InputError(str(d / "replay.npz"), "", f"unreadable or truncated ({exc})") from None
+    validation = _read_validation(d / "validation.json") if (d / "validation.json").is_file() else None
+    replay = _read_replay(d / "replay.npz") if (d / "replay.npz").is_file() else None
     written = [d / "frames.png", d / "zmp.png", d / "joints.png", d / "torques.png"]
     frames_figure(motion, written[0], frames)
     zmp_figure(motion, written[1], validation, replay)

@@ -19,6 +19,7 @@ that needs no system ffmpeg.
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,10 @@ from pipeline.errors import InputError
 ARROW_M_PER_N = 0.6 / 500.0
 SOURCES = ("plan", "replay")
 FORMATS = (".mp4", ".gif")
+#: The largest frame rate [1/s] and frame side [pixels] a video may ask for (4K; the frame is rendered larger
+#: still on a slope, ``_turned_size``).
+MAX_FPS = 1000.0
+MAX_PIXELS = 4096
 
 
 def motion_frames(plan, source: str, fps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -42,8 +47,9 @@ def motion_frames(plan, source: str, fps: float) -> tuple[np.ndarray, np.ndarray
     try:
         with np.load(path) as z:
             t_rec, q_rec = np.asarray(z["t"], float), np.asarray(z["q"], float)
-    except (OSError, ValueError, KeyError, EOFError) as exc:
-        raise InputError(str(path), "", f"unreadable or truncated ({exc})") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(str(path), "", f"unreadable or truncated ({exc}); expected the replay.npz "
+                         "'gaitzmp validate' writes") from None
     if q_rec.ndim != 2 or q_rec.shape[1] != plan.body.n_coordinates or len(t_rec) != len(q_rec) or len(t_rec) < 2:
         raise InputError(str(path), "q", f"expected (n, {plan.body.n_coordinates}) coordinates with n times")
     t = np.arange(t_rec[0], t_rec[-1] + 1e-12, 1.0 / fps)
@@ -61,6 +67,10 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
         raise InputError("command line", "-o", f"expected a file ending in {' or '.join(FORMATS)}, got {out.name!r}")
     if source not in SOURCES:
         raise InputError("command line", "--source", f"expected one of {', '.join(SOURCES)}, got {source!r}")
+    for option, value, high in (("--fps", fps, MAX_FPS), ("--width", width, MAX_PIXELS),
+                                ("--height", height, MAX_PIXELS)):
+        if not (np.isfinite(value) and 0 < value <= high):
+            raise InputError("command line", option, f"expected a number in (0, {high:g}], got {value:g}")
     try:
         import imageio.v2 as imageio
     except ImportError:
