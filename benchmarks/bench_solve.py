@@ -11,7 +11,10 @@ on both alike).  ``--baseline``:
   the same values, about 30 %
   more Jacobian entries for IPOPT to copy and factorize;
 - ``monotone``: IPOPT's default ``adaptive_mu_monotone_init_factor`` (0.8)
-  instead of ``ipopt_backend.MONOTONE_MU_FACTOR``.
+  instead of ``ipopt_backend.MONOTONE_MU_FACTOR``;
+- ``pushoff``: the template's swinging foot leaving the ground with its heel
+  up 0.35 rad (``PUSHOFF_BEFORE``) instead of ``initial_guess.PUSHOFF_FOOT_ANGLE``
+  (the posture term's reference is the template, so the costs differ too).
 
 Prints per scenario the median wall time of each, iterations, time per
 iteration, the cost and the ratios baseline / now of the wall time and of the
@@ -39,7 +42,7 @@ import numpy as np
 from bench_core import alternating, median_time, timed_prediction  # this folder's helpers (on the path as a script)
 from threadpoolctl import threadpool_limits
 
-from pipeline import ipopt_backend
+from pipeline import initial_guess, ipopt_backend
 from pipeline.formulation.layout import ACTIVE, Layout
 from pipeline.predict import build_problem
 from pipeline.scenario import builtin_names, load_scenario
@@ -69,7 +72,21 @@ def _monotone():
         ipopt_backend.MONOTONE_MU_FACTOR = keep
 
 
-BASELINES = {"dense-rows": _dense_rows, "monotone": _monotone}
+#: The template's push-off angle before session 14 (``initial_guess.PUSHOFF_FOOT_ANGLE``): heel up 0.35 rad.
+PUSHOFF_BEFORE = -0.35
+
+
+@contextmanager
+def _pushoff():
+    keep = initial_guess.PUSHOFF_FOOT_ANGLE
+    initial_guess.PUSHOFF_FOOT_ANGLE = PUSHOFF_BEFORE
+    try:
+        yield
+    finally:
+        initial_guess.PUSHOFF_FOOT_ANGLE = keep
+
+
+BASELINES = {"dense-rows": _dense_rows, "monotone": _monotone, "pushoff": _pushoff}
 
 
 def _run(scenario, baseline=None) -> tuple[float, int, float, str]:

@@ -52,7 +52,8 @@ from pipeline.zmp import ZMPModel
 
 #: Template parameters (documented in the README).
 LANDING_FOOT_ANGLE = 0.20      # toe up at heel strike [rad]
-PUSHOFF_FOOT_ANGLE = -0.35     # heel up at toe-off [rad]
+PUSHOFF_FOOT_ANGLE = -0.50     # heel up at toe-off [rad]: 29 deg; a person's foot stands about 65 deg to the floor
+                               # there (Winter's angles); 0.35 before (walk swing knee 51 deg, now 56.5; README)
 SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path [m]
 LEG_REACH = 0.99               # fraction of the leg length a stance leg is stretched to
 NOMINAL_STEP = 0.30            # step length prior [fraction of body height]

@@ -15,8 +15,9 @@ def small_problem(form: str = "per-sample", standing: bool = False):
     ``standing``: the pattern starts and ends on standing stages (``LST ... RST``), so its ends are at rest
     and the ZMP support rows at those changes are inequalities.
 
-    Its 2.6 s keep the random points near the initial guess away from a vanishing normal reaction,
-    where the ZMP's division by it makes central differences (not the derivatives) inaccurate.
+    Its 2.6 s keep most random points near the initial guess away from a vanishing normal reaction, where
+    the ZMP's division by it makes central differences (not the derivatives) inaccurate; the derivative
+    cases draw again where one comes within ``MIN_NORMAL`` of it.
     """
     from pipeline.formulation import Options
     from pipeline.predict import build_problem
@@ -37,6 +38,13 @@ def small_problem(form: str = "per-sample", standing: bool = False):
     return problem, x0
 
 
+#: The derivative cases' random points keep the normal reaction above this fraction of the body weight at every
+#: sample: near 0 the ZMP's division by it makes central differences inaccurate, not the derivatives (the
+#: standing problem's stability term with the template's push-off at 0.5 rad drew a point at 14.9 N, 2 % of the
+#: weight: relative error 3.4e-4, 3.1e-5, 3.4e-6, 3.1e-7 and 3.3e-8 at steps 1e-5 to 1e-7, the h^2 of a correct
+#: derivative; the sign-flip controls in test_derivatives fail either way).
+MIN_NORMAL = 0.1
+
 #: The standing problem's pattern: off a standing stage, three steps, onto one.
 STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]
 
@@ -44,11 +52,15 @@ STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]
 def formulation_case(term_name: str, form: str = "per-sample", standing: bool = False):
     def build(rng, body, kin):
         problem, x0 = small_problem(form, standing)
-        problem._cache = None
-        x = x0 + rng.normal(0.0, 0.01, x0.shape)
         lay = problem.layout
-        ctrl, _ = lay.split(x)
-        x = lay.join(ctrl, lay.split(x0)[1] * rng.uniform(0.9, 1.1, lay.n_stages))
+        while True:     # a point whose normal reaction keeps away from 0 (see ``small_problem``)
+            problem._cache = None
+            x = x0 + rng.normal(0.0, 0.01, x0.shape)
+            ctrl, _ = lay.split(x)
+            x = lay.join(ctrl, lay.split(x0)[1] * rng.uniform(0.9, 1.1, lay.n_stages))
+            if problem.evaluate(x).zmp.normal.min() > MIN_NORMAL * problem.weight:
+                break
+        problem._cache = None
         terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
         if term_name == "cost":
             return (lambda z: np.array([problem.cost(z)[0]]), lambda z: problem.cost(z)[1][None, :], x)

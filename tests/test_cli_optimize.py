@@ -193,24 +193,28 @@ def test_same_scenario_gives_byte_identical_files(tmp_path, walk_run):
 
 
 def test_a_target_out_of_reach_is_diagnosed_by_the_kinematic_phase(tmp_path, capsys):
-    """The walk with its right hand asked 1.6 m ahead of the left toe at the start: even the kinematic phase
-    (no ground reaction) ends infeasible, and the likely cause says so, naming the boundary targets still off,
-    instead of the ground's limits (``binding`` empty: relaxing friction or the ZMP margin would not help).
-    The control: a converged walk has no such sentence."""
+    """The walk with its right hand asked 2.5 m ahead of the left toe and 1 m up at the start: 2.69 m away, beyond
+    the 2.26 m of the chain from that toe through the leg, the trunk and the arm (no posture reaches it), so even
+    the kinematic phase (no ground reaction) ends infeasible, and the likely cause says so, naming the boundary
+    targets still off, instead of the ground's limits (``binding`` empty: relaxing friction or the ZMP margin
+    would not help), and the search over standing postures finds none that reaches it.  (1.6 m ahead, as
+    before, is within reach: the kinematic phase ended infeasible from one template and converged from
+    another.)  The control: a converged walk has no such sentence."""
     from pipeline.results import kinematic_failure
     from pipeline.scenario import scenario_path
     from tests.optimized import optimized
 
     doc = yaml.safe_load(scenario_path("walk").read_text())
     doc["name"] = "walk-reach"
-    doc["boundary"].append({"point": "r_hand", "at": "start", "x": 1.6, "y": 1.0})
+    doc["boundary"].append({"point": "r_hand", "at": "start", "x": 2.5, "y": 1.0})
     scenario = tmp_path / "walk-reach.yaml"
     scenario.write_text(yaml.safe_dump(doc))
     assert main(["optimize", str(scenario), "-o", str(tmp_path / "out")]) == 3
     result = json.loads((tmp_path / "out" / "result.json").read_text())
     assert result["phases"][0]["phase"] == "kinematic" and result["phases"][0]["status"] != "converged"
-    (cause,) = result["diagnosis"]
+    cause, reach = result["diagnosis"]
     assert cause.startswith("even without the ground reaction no motion meets")
+    assert reach.startswith("at the start, a search over standing postures") and "r_hand at x 2.5 m" in reach, reach
     assert re.search(r"still off at the end: .*boundary 0\.\d+ m", cause), cause
     assert result["binding"] == []
     assert "likely cause: even without the ground reaction" in capsys.readouterr().out

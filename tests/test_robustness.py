@@ -16,7 +16,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pipeline import ipopt_backend
 from pipeline.predict import predict
 from pipeline.scenario import load_scenario
 from pipeline.zmp import AppliedLoad
@@ -146,32 +145,39 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
 
 def test_a_pickup_that_needs_the_strength_continuation_converges_and_validates(tmp_path, monkeypatch):
     """A short, quick pickup from a campaign (``tests/data/pickup-strength-continuation.yaml``: 73.6 kg, 1.56 m,
-    15.5 kg carried 1.5 m in 1.79 s on the paper's stages, strength limit 1.0).  With IPOPT's monotone fall-back
-    at 0.1 (the default until 2026-12-18) the direct solve stalls (the generic guess exceeds the strength at many
-    instants and the limit is on); solved without the limit first, then with it from there, it converges within
-    strength and validates (measured: 32 + 63, then 57 + 36 iterations).  At today's 0.03 the direct solve
-    converges (asserted too), so the fall-back is set to 0.1 here to keep the continuation's path tested (one
-    pickup of 30 in ``bench_campaign.py --wide --seed 31``, 50 kg and 1.42 m, still takes it).  (Until the
-    re-balanced weights of issue 12 this case was pickup-250 with a 1.95 m body on ``LDS`` ends; that one now
-    converges directly.)"""
+    15.5 kg carried 1.5 m in 1.79 s on the paper's stages, strength limit 1.0).  Whether its direct solve
+    converges has depended on the path: it stalled with IPOPT's monotone fall-back at 0.1, converged at 0.03,
+    and with the template's push-off at 0.5 rad stalled again and was rescued by the strength continuation
+    (solved without the limit first, then with it from there).  So: the prediction converges within strength
+    and validates, whichever strategy it took; and the continuation itself is exercised by declaring the
+    direct solve stalled (its result read as infeasible): it must converge and validate from the kinematic
+    phase on its own."""
     from pathlib import Path
 
+    from pipeline import predict as predict_module
+    from pipeline.solve import Status
     from validate.compare import validate_plan
     from validate.mjcf import write_run
     from validate.plan import load_plan
 
     scenario = load_scenario(str(Path(__file__).parent / "data" / "pickup-strength-continuation.yaml"))
-    direct = predict(scenario)
-    assert direct.result.converged and direct.strategy["name"] == "direct", direct.result.message
-    write_run(direct, tmp_path / "direct")
-    validation = validate_plan(load_plan(tmp_path / "direct"))
+    first = predict(scenario)
+    assert first.result.converged, first.result.message
+    assert first.strategy["name"] in ("direct", "strength-continuation"), first.strategy
+    write_run(first, tmp_path / "first")
+    validation = validate_plan(load_plan(tmp_path / "first"))
     assert validation.passed, validation.failed()
-    monkeypatch.setattr(ipopt_backend, "MONOTONE_MU_FACTOR", 0.1)
+
+    real = predict_module._direct
+
+    def stalled(problem, *args, **kwargs):
+        result, phases, kinematic = real(problem, *args, **kwargs)
+        return replace(result, status=Status.INFEASIBLE, message="declared stalled by the test"), phases, kinematic
+
+    monkeypatch.setattr(predict_module, "_direct", stalled)
     pred = predict(scenario)
-    assert pred.phases[1]["phase"] == "full" and pred.phases[1]["status"] == "infeasible"   # direct alone fails
     assert pred.result.converged and pred.strategy["name"] == "strength-continuation", pred.result.message
-    assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: full",
-                                                     "strength limit on"]
+    assert [p["phase"] for p in pred.phases[2:]] == ["strength limit off: full", "strength limit on"]
     write_run(pred, tmp_path / "run")
     validation = validate_plan(load_plan(tmp_path / "run"))
     assert validation.passed, validation.failed()
