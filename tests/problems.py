@@ -15,9 +15,10 @@ def small_problem(form: str = "per-sample", standing: bool = False):
     ``standing``: the pattern starts and ends on standing stages (``LST ... RST``), so its ends are at rest
     and the ZMP support rows at those changes are inequalities.
 
-    Its 2.6 s keep most random points near the initial guess away from a vanishing normal reaction, where
-    the ZMP's division by it makes central differences (not the derivatives) inaccurate; the derivative
-    cases draw again where one comes within ``MIN_NORMAL`` of it.
+    Its 2.6 s keep random points near the initial guess away from a vanishing normal reaction, where the
+    ZMP's division by it makes central differences (not the derivatives) inaccurate; the derivative cases
+    draw again where one comes within ``MIN_NORMAL`` of it (a negative one, the ground pulling, is far
+    from 0 and as good).
     """
     from pipeline.formulation import Options
     from pipeline.predict import build_problem
@@ -44,6 +45,8 @@ def small_problem(form: str = "per-sample", standing: bool = False):
 #: weight: relative error 3.4e-4, 3.1e-5, 3.4e-6, 3.1e-7 and 3.3e-8 at steps 1e-5 to 1e-7, the h^2 of a correct
 #: derivative; the sign-flip controls in test_derivatives fail either way).
 MIN_NORMAL = 0.1
+#: Draws tried before a case fails (the first passes in every case today but the standing problem's).
+MAX_DRAWS = 50
 
 #: The standing problem's pattern: off a standing stage, three steps, onto one.
 STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]
@@ -53,13 +56,16 @@ def formulation_case(term_name: str, form: str = "per-sample", standing: bool = 
     def build(rng, body, kin):
         problem, x0 = small_problem(form, standing)
         lay = problem.layout
-        while True:     # a point whose normal reaction keeps away from 0 (see ``small_problem``)
+        for _ in range(MAX_DRAWS):      # a point whose normal reaction keeps away from 0 (see ``small_problem``)
             problem._cache = None
             x = x0 + rng.normal(0.0, 0.01, x0.shape)
             ctrl, _ = lay.split(x)
             x = lay.join(ctrl, lay.split(x0)[1] * rng.uniform(0.9, 1.1, lay.n_stages))
-            if problem.evaluate(x).zmp.normal.min() > MIN_NORMAL * problem.weight:
+            if np.abs(problem.evaluate(x).zmp.normal).min() > MIN_NORMAL * problem.weight:
                 break
+        else:
+            raise AssertionError(f"{term_name}: no random point of {MAX_DRAWS} keeps |normal reaction| above "
+                                 f"{MIN_NORMAL} body weights")
         problem._cache = None
         terms = {t.name: t for _, t in problem.costs} | {t.name: t for t in problem.constraints}
         if term_name == "cost":

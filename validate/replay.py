@@ -113,8 +113,6 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
     ix, iy = (body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
     kp, kd = omega ** 2, 2.0 * omega
-    data.qpos[idx], data.qvel[idx] = q[0], qd[0]
-    mujoco.mj_forward(model, data)
     floor = model.geom("floor").id
     foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in FOOT_KEYS}
     site_of = {k: model.site(body.foot_points[k]).id for k in FOOT_KEYS}
@@ -131,13 +129,15 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     points = np.zeros((n + 1, 4, 2))
     f6 = np.zeros(6)
     jacp = np.zeros((3, model.nv))
-    flags = model.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_LIMIT      # see the module docstring
-    outer_flags = model.opt.disableflags
-    model.opt.disableflags = flags
     diverged = None
     bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    outer_flags = model.opt.disableflags
+    flags = outer_flags | mujoco.mjtDisableBit.mjDSBL_LIMIT      # see the module docstring
     mujoco.set_mju_user_warning(_swallow)     # MuJoCo's blow-up warning: counted in data.warning
     try:
+        model.opt.disableflags = flags
+        data.qpos[idx], data.qvel[idx] = q[0], qd[0]
+        mujoco.mj_forward(model, data)
         for k in range(n + 1):
             qs, vs = data.qpos[idx].copy(), data.qvel[idx].copy()
             if data.warning[bad_qacc].number > 0 or not np.all(np.abs(qs - q[k]) <= DIVERGENCE_LIMIT):

@@ -61,6 +61,8 @@ def check_output(path, kind: str) -> None:
         raise InputError("command line", field, f"{parent} is a file; expected a directory")
     if parent is not None and not os.access(parent, os.W_OK | os.X_OK):
         raise InputError("command line", field, f"{parent} is not writable; expected a directory you may write to")
+    if kind == "directory" and p.is_dir() and not os.access(p, os.W_OK | os.X_OK):
+        raise InputError("command line", field, "is not writable; expected a directory you may write to")
 
 
 def check_range(option: str, value, bounds) -> None:
