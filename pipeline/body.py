@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.schema import Reader, read_yaml
+from pipeline.schema import Reader, describe, printable, read_yaml
+from pipeline.simulation_settings import parse_mujoco, ranged_number
 
 #: Standard gravity [m/s^2].
 STANDARD_GRAVITY = 9.81
@@ -28,12 +29,29 @@ COORDINATES = (
 ROOT_COORDINATES = ("pelvis_x", "pelvis_y", "trunk")
 COORDINATE_KINDS = ("slide_x", "slide_y", "hinge")
 ROOT_POINT = "hip"
+#: The coordinate that rotates the floating base (the first segment).
+BASE_JOINT = "trunk"
 
 #: Human range accepted for scenario body parameters.
 MASS_RANGE_KG = (20.0, 250.0)
 HEIGHT_RANGE_M = (1.0, 2.5)
 #: Accepted range of a joint's strength in the body model [N m/kg].
 STRENGTH_RANGE_NMKG = (0.01, 20.0)
+#: Largest magnitude of a coordinate limit: a hinge's beyond one full turn either way [rad] and a slide's beyond
+#: a kilometre [m] mean nothing a body can do (a limit of 1e300 is a typo for null, unbounded).
+MAX_HINGE_LIMIT_RAD = 2.0 * np.pi
+MAX_SLIDE_LIMIT_M = 1000.0
+#: Largest magnitude of a point coordinate, and the shortest distance of a segment's point from its origin and
+#: from the segment's other points, as fractions of body height: no limb is longer than the body, and a point
+#: (a knee, a toe) closer than 1 % of the height (1.75 cm; human13's closest, ankle to heel, are 4.9 %) makes a
+#: segment of no length, whose angle the geometry (the initial guess's limb lengths, MuJoCo's capsules) cannot use.
+MAX_POINT_COORDINATE_H = 1.0
+MIN_POINT_DISTANCE_H = 0.01
+#: What ``foot_points`` must be: the code names a foot's contact points ``<side>_heel`` and ``<side>_toe``
+#: (pipeline.limbs, pipeline.stepping's ``FOOT_OF``, pipeline.results.step_lengths, the initial guess), each
+#: foot's on the segment its ankle rotates.
+FOOT_POINT_NAMES = {"LH": "l_heel", "LT": "l_toe", "RH": "r_heel", "RT": "r_toe"}
+FOOT_JOINTS = {"l": "l_ankle", "r": "r_ankle"}
 
 
 @dataclass(frozen=True)
@@ -214,12 +232,10 @@ def parse_body(doc: object, source: str, mass: float | None = None, height: floa
     coords, kinds, lower, upper, strength = _parse_coordinates(r, top["coordinates"])
     segments, owner = _parse_segments(r, top["segments"], coords, kinds, m, h)
 
-    feet = r.mapping(top["foot_points"], "foot_points", {"LH", "LT", "RH", "RT"}, {"LH", "LT", "RH", "RT"})
-    foot_points = {}
-    for key, point in feet.items():
-        foot_points[key] = r.string(point, f"foot_points.{key}", sorted(owner))
+    foot_points = _parse_foot_points(r, top["foot_points"], segments, owner)
+    _check_pelvis_height(r, segments, owner, foot_points, lower, upper)
 
-    mujoco = _parse_mujoco(r, top["mujoco"])
+    mujoco = parse_mujoco(r, top["mujoco"])
 
     total = sum(seg.mass for seg in segments)
     if abs(total - m) > 1e-6 * m:
@@ -243,8 +259,11 @@ def _parse_coordinates(r: Reader, items: object):
             strength[names[-1]] = r.number(entry["strength"], f"{f}.strength", *STRENGTH_RANGE_NMKG)
         kinds.append(r.string(entry["kind"], f"{f}.kind", list(COORDINATE_KINDS)))
         lim = r.sequence(entry["limits"], f"{f}.limits", length=2)
-        lo = -np.inf if lim[0] is None else r.number(lim[0], f"{f}.limits[0]")
-        hi = np.inf if lim[1] is None else r.number(lim[1], f"{f}.limits[1]")
+        note = ("rad (at most one turn either way; null for unbounded)" if kinds[-1] == "hinge"
+                else "m (null for unbounded)")
+        bound = MAX_HINGE_LIMIT_RAD if kinds[-1] == "hinge" else MAX_SLIDE_LIMIT_M
+        lo, hi = (side if lim[k] is None else ranged_number(r, lim[k], f"{f}.limits[{k}]", -bound, bound, note)
+                  for k, side in ((0, -np.inf), (1, np.inf)))
         if lo >= hi:
             raise r.fail(f"{f}.limits", f"expected lower < upper, got [{lo:g}, {hi:g}]")
         lower.append(lo)
@@ -278,6 +297,9 @@ def _parse_segments(r: Reader, items: object, coords, kinds, mass: float, height
         else:
             parent = r.string(s["parent"], f"{f}.parent", known)
         joint = r.string(s["joint"], f"{f}.joint", hinges)
+        if parent is None and joint != BASE_JOINT:
+            raise r.fail(f"{f}.joint", f"the floating base is rotated by '{BASE_JOINT}' (the root hinge; "
+                         f"{joint} is a joint between two segments), got '{joint}'")
         if joint in used_joints:
             raise r.fail(f"{f}.joint", f"coordinate '{joint}' already rotates another segment")
         used_joints.add(joint)
@@ -290,12 +312,20 @@ def _parse_segments(r: Reader, items: object, coords, kinds, mass: float, height
         elif origin == ROOT_POINT and parent != segments[0].name:
             raise r.fail(f"{f}.origin", f"'{ROOT_POINT}' attaches only to the base segment")
         frac = r.number(s["mass_fraction"], f"{f}.mass_fraction", 0.0, 1.0, low_open=True)
+        if isinstance(s["points"], dict):
+            for pname in s["points"]:
+                if not isinstance(pname, str) or not pname:
+                    raise r.fail(f"{f}.points.{printable(pname)}", f"expected a point name (a non-empty string) "
+                                 f"as key, got {describe(pname)}")
         pts = r.mapping(s["points"], f"{f}.points", set(s["points"]) if isinstance(s["points"], dict) else set())
         points = {}
         for pname, xy in pts.items():
             if pname in owner:
                 raise r.fail(f"{f}.points.{pname}", "point name already used")
-            points[pname] = np.array(r.vector2(xy, f"{f}.points.{pname}")) * height
+            local = np.array(_point(r, xy, f"{f}.points.{pname}"))
+            _check_distinct(r, local, f"{f}.points.{pname}", origin,
+                            {p: xy_h / height for p, xy_h in points.items()})
+            points[pname] = local * height
             owner[pname] = name
         com = _parse_com(r, s, f, points, height)
         segments.append(Segment(name=name, parent=parent, joint=joint, origin=origin,
@@ -306,41 +336,85 @@ def _parse_segments(r: Reader, items: object, coords, kinds, mass: float, height
     return tuple(segments), owner
 
 
+def _point(r: Reader, xy: object, field: str) -> tuple[float, float]:
+    """A point's coordinates (fractions of body height), each within ``MAX_POINT_COORDINATE_H``."""
+    items = r.sequence(xy, field, length=2)
+    return tuple(ranged_number(r, items[k], f"{field}[{k}]", -MAX_POINT_COORDINATE_H, MAX_POINT_COORDINATE_H,
+                         "(a fraction of body height: no limb is longer than the body)") for k in (0, 1))
+
+
+def _check_distinct(r: Reader, local: np.ndarray, field: str, origin: str, others: dict) -> None:
+    """A segment's point must lie ``MIN_POINT_DISTANCE_H`` from its origin and from its other points."""
+    for k, (other, xy) in enumerate({origin: np.zeros(2), **others}.items()):
+        gap = float(np.linalg.norm(local - xy))
+        if gap < MIN_POINT_DISTANCE_H:
+            what = f"the segment's origin '{other}'" if k == 0 else f"the segment's point '{other}'"
+            raise r.fail(field, f"expected a point at least {MIN_POINT_DISTANCE_H:g} H (fractions of body height) "
+                         f"from {what}, got [{local[0]:g}, {local[1]:g}], {gap:g} H from it (a segment of no "
+                         "length has no direction)")
+
+
+def _parse_foot_points(r: Reader, doc: object, segments, owner: dict) -> dict[str, str]:
+    """The four contact points: ``FOOT_POINT_NAMES``, distinct, each foot's heel and toe on the segment its ankle
+    rotates, the toe ahead of the heel."""
+    feet = r.mapping(doc, "foot_points", set(FOOT_POINT_NAMES), set(FOOT_POINT_NAMES))
+    out: dict[str, str] = {}
+    for key in FOOT_POINT_NAMES:                 # LH, LT, RH, RT
+        point = r.string(feet[key], f"foot_points.{key}", sorted(owner))
+        twin = next((k for k, p in out.items() if p == point), None)
+        if twin is not None:
+            raise r.fail(f"foot_points.{key}", f"'{point}' is already foot_points.{twin}; expected four distinct "
+                         f"points ({', '.join(f'{k}: {p}' for k, p in FOOT_POINT_NAMES.items())})")
+        out[key] = point
+    for key, point in out.items():
+        f = f"foot_points.{key}"
+        side = key[0].lower()
+        foot = next(seg for seg in segments if seg.joint == FOOT_JOINTS[side])
+        if owner.get(point) != foot.name:
+            where = f"a point of segment '{owner[point]}'" if owner.get(point) else "the root point"
+            raise r.fail(f, f"expected a point of the {'left' if side == 'l' else 'right'} foot (segment "
+                         f"'{foot.name}', rotated by {FOOT_JOINTS[side]}), got '{point}', {where}")
+        if point != FOOT_POINT_NAMES[key]:
+            raise r.fail(f, f"expected '{FOOT_POINT_NAMES[key]}' (the code names a foot's contact points "
+                         f"<side>_heel and <side>_toe), got '{point}'")
+    points = {p: xy for seg in segments for p, xy in seg.points.items()}
+    for side in ("L", "R"):
+        heel, toe = points[out[side + "H"]], points[out[side + "T"]]
+        if toe[0] <= heel[0]:
+            raise r.fail(f"foot_points.{side}T", f"expected the toe ahead of the heel (x forward: the support "
+                         f"runs from heel to toe), got {out[side + 'T']} at x {toe[0]:g} m, {out[side + 'H']} at "
+                         f"{heel[0]:g} m")
+    return out
+
+
+def _check_pelvis_height(r: Reader, segments, owner: dict, feet: dict, lower, upper) -> None:
+    """``pelvis_y`` (the hip's height above the ground) must allow a height between 0 and the leg's length."""
+    by_name = {seg.name: seg for seg in segments}
+
+    def reach(point: str) -> float:            # the hip-to-point chain's length (Body.reach_from_root)
+        seg = by_name[owner[point]]
+        total = float(np.linalg.norm(seg.points[point]))
+        while seg.parent is not None:
+            parent = by_name[seg.parent]
+            total += float(np.linalg.norm(parent.points.get(seg.origin, np.zeros(2))))   # hip: zero
+            seg = parent
+        return total
+
+    leg = max(reach(p) for p in feet.values())
+    i = COORDINATES.index("pelvis_y")
+    if not (upper[i] > 0.0 and lower[i] < leg):
+        raise r.fail(f"coordinates[{i}].limits", f"expected limits that admit a hip height above the ground (0) "
+                     f"and below the farthest this body's foot points reach from the hip ({leg:.2f} m), e.g. "
+                     f"[0.0, null]; got [{lower[i]:g}, {upper[i]:g}] m")
+
+
 def _parse_com(r: Reader, s: dict, f: str, points: dict, height: float) -> np.ndarray:
     if "com" in s:
         if "com_fraction" in s or "distal" in s:
             raise r.fail(f"{f}.com", "give either com or distal + com_fraction, not both")
-        return np.array(r.vector2(s["com"], f"{f}.com")) * height
+        return np.array(_point(r, s["com"], f"{f}.com")) * height
     if "com_fraction" not in s or "distal" not in s:
         raise r.fail(f"{f}.com", "missing: give com, or distal + com_fraction")
     distal = r.string(s["distal"], f"{f}.distal", sorted(points))
     frac = r.number(s["com_fraction"], f"{f}.com_fraction", 0.0, 1.0)
     return frac * points[distal]
-
-
-#: MuJoCo settings of a body model: key -> number of values (1 = a scalar).
-MUJOCO_KEYS = {"point_inertia": 1, "contact_radius": 1, "contact_solref": 2, "contact_solimp": 5,
-               "segment_radius": 1, "timestep": 1, "servo_kp": 1, "servo_kv": 1}
-#: Optional MuJoCo settings and the values a body model that omits them gets (those of ``human13``): the friction
-#: cone (``pyramidal`` or ``elliptic``) and the ratio of frictional to normal constraint impedance.  MuJoCo's soft
-#: friction lets a stance foot creep below the friction limit; its defaults (pyramidal, 1) let a 70 kg body pushing
-#: 500 N slide 11 mm in the replay (limit 10 mm) at |F_t|/F_n 0.94 of 1.0, elliptic at 10 kept it to 7 mm and lowered
-#: every heavy push's slip by 10-40 %, the other figures unchanged (README, "The MuJoCo model").
-MUJOCO_OPTIONAL = {"friction_cone": "elliptic", "impratio": 10.0}
-FRICTION_CONES = ("pyramidal", "elliptic")
-
-
-def _parse_mujoco(r: Reader, doc: object) -> dict:
-    mj = r.mapping(doc, "mujoco", set(MUJOCO_KEYS) | set(MUJOCO_OPTIONAL), set(MUJOCO_KEYS))
-    out: dict[str, object] = {
-        "friction_cone": r.string(mj.get("friction_cone", MUJOCO_OPTIONAL["friction_cone"]), "mujoco.friction_cone",
-                                  FRICTION_CONES),
-        "impratio": r.number(mj.get("impratio", MUJOCO_OPTIONAL["impratio"]), "mujoco.impratio", 1.0)}
-    for key, count in MUJOCO_KEYS.items():
-        f = f"mujoco.{key}"
-        if count == 1:
-            out[key] = r.number(mj[key], f, 0.0, low_open=True)
-        else:
-            items = r.sequence(mj[key], f, length=count)
-            out[key] = tuple(r.number(v, f"{f}[{i}]") for i, v in enumerate(items))
-    return out

@@ -20,7 +20,8 @@ from scipy.interpolate import BSpline
 from pipeline.body import Body
 from pipeline.errors import InputError
 from pipeline.formulation.layout import samples_per_stage
-from pipeline.scenario import Scenario, scenario_from_dict
+from pipeline.scenario import MAX_SAMPLES_PER_STAGE, Scenario
+from pipeline.scenario_record import scenario_from_dict
 from pipeline.stepping import stages
 
 
@@ -91,17 +92,86 @@ def load_motion(directory) -> Motion:
         raise InputError(str(d / "result.json"), "scenario", "missing")
     scenario = scenario_from_dict(result["scenario"], str(d / "result.json"))
     body = scenario.body()
-    try:
-        sol = np.load(d / "solution.npz")
-        knots, ctrl, durations = (np.asarray(sol[k], float) for k in ("knots", "control_points", "stage_durations"))
-        per_stage = int(sol["samples_per_stage"]) if "samples_per_stage" in sol.files else None
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-        raise InputError(str(d / "solution.npz"), "", f"unreadable or truncated ({exc})") from None
-    if ctrl.ndim != 2 or ctrl.shape[1] != body.n_coordinates or len(knots) != len(ctrl) + 4:
-        raise InputError(str(d / "solution.npz"), "control_points",
-                         f"expected (len(knots) - 4, {body.n_coordinates}), got {ctrl.shape}")
-    if len(durations) != len(scenario.pattern) or abs(durations.sum() - (knots[-1] - knots[0])) > 1e-9:
-        raise InputError(str(d / "solution.npz"), "stage_durations", "do not match the pattern and the knots")
+    knots, ctrl, durations, per_stage = _read_solution(d / "solution.npz", body.n_coordinates,
+                                                       len(scenario.pattern))
     if per_stage is None:        # written before solution.npz recorded it: the clamped cubic has spans + 3 points
         per_stage = samples_per_stage(scenario.samples_per_stage, (len(knots) - 7) // len(durations))
     return Motion(scenario, body, knots, ctrl, durations, per_stage, d, result)
+
+
+#: The most samples per stage a solution may record: the scenario's most, rounded up to a multiple of the spans
+#: per stage (``pipeline.formulation.layout.samples_per_stage``; at most 8 spans).
+MAX_RECORDED_SAMPLES = MAX_SAMPLES_PER_STAGE + 7
+
+
+def _read_solution(path: Path, n_coordinates: int, n_stages: int):
+    """knots (m,), control points (m - 4, n_coordinates), stage durations (n_stages,) and the samples per stage
+    (None when not recorded) of a solution.npz, each checked: numbers, finite, a clamped cubic's knots rising
+    from 0, positive durations whose stage boundaries are knots; anything else is an InputError."""
+    source = str(path)
+    keys = ("knots", "control_points", "stage_durations", "samples_per_stage")
+    arrays: dict[str, np.ndarray] = {}
+    field = ""                   # the array being read when reading fails ("": the archive itself)
+    try:
+        with np.load(path) as sol:
+            for key in keys:
+                if key in sol.files:
+                    field = key
+                    arrays[key] = sol[key]
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(source, field, f"unreadable or truncated ({exc})") from None
+    for key in keys[:3]:
+        if key not in arrays:
+            raise InputError(source, key, "missing: expected the arrays written by 'gaitzmp optimize'")
+    recorded = arrays.pop("samples_per_stage", None)
+    knots, ctrl, durations = (_finite(source, key, arrays[key]) for key in arrays)
+    if knots.ndim != 1 or len(knots) < 8:
+        raise InputError(source, "knots", f"expected a clamped cubic's knot vector (one row of at least 8), got "
+                         f"shape {knots.shape}")
+    if ctrl.ndim != 2 or ctrl.shape[1] != n_coordinates or len(knots) != len(ctrl) + 4:
+        raise InputError(source, "control_points",
+                         f"expected (len(knots) - 4, {n_coordinates}), got {ctrl.shape}")
+    falling = np.diff(knots) < 0.0
+    if falling.any():
+        i = int(np.argmax(falling))
+        raise InputError(source, "knots", f"expected non-decreasing knots (times), got {knots[i]:g} then "
+                         f"{knots[i + 1]:g} s at index {i}")
+    if knots[0] != 0.0 or not knots[-1] > 0.0:
+        raise InputError(source, "knots", f"expected knots from 0 s to the motion's end (> 0 s), got "
+                         f"{knots[0]:g} ... {knots[-1]:g} s")
+    total = knots[-1] - knots[0]
+    if durations.shape != (n_stages,):
+        raise InputError(source, "stage_durations", f"expected one duration per stage of the pattern "
+                         f"({n_stages}), got shape {durations.shape}")
+    if np.any(durations <= 0.0):
+        j = int(np.argmax(durations <= 0.0))
+        raise InputError(source, "stage_durations", f"expected positive durations, got {durations[j]:g} s for "
+                         f"stage {j}")
+    ends = np.cumsum(durations)
+    tol = 1e-9 * max(1.0, total)
+    if abs(ends[-1] - total) > tol or np.any(np.min(np.abs(ends[:, None] - knots[None, :]), axis=1) > tol):
+        raise InputError(source, "stage_durations", "do not match the pattern and the knots (each stage "
+                         "should end at a knot, the last at the last knot)")
+    per_stage = None
+    if recorded is not None:
+        if recorded.shape != () or recorded.dtype.kind not in "iu":
+            raise InputError(source, "samples_per_stage", f"expected one integer, got an array of "
+                             f"{recorded.dtype} with shape {recorded.shape}")
+        per_stage = int(recorded)
+        if not 1 <= per_stage <= MAX_RECORDED_SAMPLES:
+            raise InputError(source, "samples_per_stage", f"expected an integer in [1, {MAX_RECORDED_SAMPLES}], "
+                             f"got {per_stage}")
+    return knots, ctrl, durations, per_stage
+
+
+def _finite(source: str, key: str, a: np.ndarray) -> np.ndarray:
+    """``a`` as floats, if it holds numbers, all finite."""
+    if a.dtype.kind not in "iuf":
+        raise InputError(source, key, f"expected numbers, got an array of {a.dtype}")
+    a = np.asarray(a, float)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InputError(source, key, f"expected finite numbers, got {a[where]} at index "
+                         f"{where[0] if len(where) == 1 else list(where)} ({int(bad.sum())} in all)")
+    return a

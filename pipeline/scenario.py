@@ -208,17 +208,22 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     _unique_targets(r, boundary)
     states = _parse_states(r, top.get("boundary_states"), pattern)
     samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, MAX_SAMPLES_PER_STAGE)
-    opt = r.mapping(top.get("optimizer", {}), "optimizer", {"backend", "max_iterations", "tolerance"})
-    optimizer = {"backend": r.string(opt.get("backend", BACKENDS[0]), "optimizer.backend", list(BACKENDS)),
-                 "max_iterations": r.integer(opt.get("max_iterations", 500), "optimizer.max_iterations", 1),
-                 "tolerance": r.number(opt.get("tolerance", 1e-6), "optimizer.tolerance", 0.0, 1.0,
-                                       low_open=True)}
+    optimizer = _parse_optimizer(r, top.get("optimizer", {}), "optimizer")
     formulation = _parse_formulation(r, top.get("formulation", {}), body.coordinates)
     validation = _parse_validation(r, top.get("validation", {}))
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
                     total_time=total, boundary=boundary, boundary_states=states, samples_per_stage=samples,
                     optimizer=optimizer, formulation=formulation, validation=validation)
+
+
+def _parse_optimizer(r: Reader, doc: object, field: str, complete: bool = False) -> dict:
+    """The optimizer settings, defaults filled in (``complete``: every key given, as in a resolved scenario)."""
+    keys = {"backend", "max_iterations", "tolerance"}
+    opt = r.mapping(doc, field, keys, keys if complete else set())
+    return {"backend": r.string(opt.get("backend", BACKENDS[0]), f"{field}.backend", list(BACKENDS)),
+            "max_iterations": r.integer(opt.get("max_iterations", 500), f"{field}.max_iterations", 1),
+            "tolerance": r.number(opt.get("tolerance", 1e-6), f"{field}.tolerance", 0.0, 1.0, low_open=True)}
 
 
 def total_time_range(pattern, bounds) -> tuple[float, float]:
@@ -243,20 +248,25 @@ def _parse_states(r: Reader, doc: object, pattern) -> tuple[str, str]:
         return ("steady", "steady") if periodic(pattern) else ("free", "free")
     d = r.mapping(doc, "boundary_states", {"start", "end"}, {"start", "end"})
     start, end = (r.string(d[k], f"boundary_states.{k}", list(BOUNDARY_STATES)) for k in ("start", "end"))
+    return _check_states(r, start, end, pattern, "boundary_states")
+
+
+def _check_states(r: Reader, start: str, end: str, pattern, field: str) -> tuple[str, str]:
+    """``steady`` is a pair, and needs a periodic pattern."""
     if (start == "steady") != (end == "steady"):
-        raise r.fail("boundary_states", f"steady is a pair (the end state is the start state advanced by the "
+        raise r.fail(field, f"steady is a pair (the end state is the start state advanced by the "
                      f"stride); got start {start}, end {end}")
     if start == "steady" and not periodic(pattern):
-        raise r.fail("boundary_states", f"steady needs a pattern whose last stage is its first or that stage's "
+        raise r.fail(field, f"steady needs a pattern whose last stage is its first or that stage's "
                      f"mirror; got {pattern[0]} ... {pattern[-1]} (use free or rest)")
     return start, end
 
 
-def _parse_validation(r: Reader, doc: object) -> dict:
-    d = r.mapping(doc, "validation", set(VALIDATION_THRESHOLDS))
+def _parse_validation(r: Reader, doc: object, field: str = "validation") -> dict:
+    d = r.mapping(doc, field, set(VALIDATION_THRESHOLDS))
     out = {}
     for key, value in d.items():
-        f = f"validation.{key}"
+        f = f"{field}.{key}"
         if isinstance(VALIDATION_THRESHOLDS[key], bool):
             if not isinstance(value, bool):
                 raise r.fail(f, f"expected true or false, got {value!r}")
@@ -266,15 +276,15 @@ def _parse_validation(r: Reader, doc: object) -> dict:
     return out
 
 
-def _parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...]) -> dict:
+def _parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...], field: str = "formulation") -> dict:
     from pipeline.formulation.options import CONSTRAINT_FORMS, formulation_keys
 
     keys = formulation_keys()
-    d = r.mapping(doc, "formulation", set(keys))
+    d = r.mapping(doc, field, set(keys))
     out = {}
     for key, value in d.items():
         kind, low, high = keys[key]
-        f = f"formulation.{key}"
+        f = f"{field}.{key}"
         if kind is dict:            # coordinate name -> number
             m = r.mapping(value, f, set(coordinates))
             out[key] = {name: r.number(v, f"{f}.{name}", low, high) for name, v in m.items()}
@@ -329,21 +339,34 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
 
 def _parse_stepping(r: Reader, doc: object):
     d = r.mapping(doc, "stepping", {"pattern", "duration_bounds", "total_time"}, {"pattern"})
-    items = r.sequence(d["pattern"], "stepping.pattern", min_length=1)
-    pattern = tuple(r.string(s, f"stepping.pattern[{i}]", list(STAGE_TYPES)) for i, s in enumerate(items))
+    pattern = _parse_pattern(r, d["pattern"], "stepping.pattern")
+    bounds = _parse_duration_bounds(r, d.get("duration_bounds", {}), "stepping.duration_bounds")
+    total = _parse_total_time(r, d.get("total_time"), "stepping.total_time", pattern, bounds)
+    return pattern, bounds, total
+
+
+def _parse_pattern(r: Reader, value: object, field: str) -> tuple[str, ...]:
+    """A stepping pattern: stage types in the order a walk lifts and lands its feet."""
+    items = r.sequence(value, field, min_length=1)
+    pattern = tuple(r.string(s, f"{field}[{i}]", list(STAGE_TYPES)) for i, s in enumerate(items))
     if len(pattern) == 1 and pattern[0] not in DOUBLE_SUPPORT:
-        raise r.fail("stepping.pattern", f"a pattern of one single-support stage ({pattern[0]}) gives its swing "
+        raise r.fail(field, f"a pattern of one single-support stage ({pattern[0]}) gives its swing "
                      f"foot no place on the ground; expected a stage on both feet ({', '.join(DOUBLE_SUPPORT)}) "
                      f"in the pattern, e.g. [{pattern[0][0]}DS, {pattern[0]}, {MIRROR_STAGE[pattern[0]][0]}DS]")
     for i in range(1, len(pattern)):
         if pattern[i] not in NEXT_STAGE[pattern[i - 1]]:
-            raise r.fail(f"stepping.pattern[{i}]", f"after {pattern[i - 1]} expected "
+            raise r.fail(f"{field}[{i}]", f"after {pattern[i - 1]} expected "
                          f"{' or '.join(NEXT_STAGE[pattern[i - 1]])} (the order in which a walk lifts and lands "
                          f"its feet), got {pattern[i]}")
-    bd = r.mapping(d.get("duration_bounds", {}), "stepping.duration_bounds", set(DURATION_DEFAULTS))
+    return pattern
+
+
+def _parse_duration_bounds(r: Reader, doc: object, field: str) -> dict:
+    """Stage duration bounds per support kind [s], the defaults filled in."""
+    bd = r.mapping(doc, field, set(DURATION_DEFAULTS))
     bounds = {}
     for kind, default in DURATION_DEFAULTS.items():
-        f = f"stepping.duration_bounds.{kind}"
+        f = f"{field}.{kind}"
         pair = r.sequence(bd.get(kind, list(default)), f, length=2)
         lo, hi = (r.number(pair[k], f"{f}[{k}]", 0.0, 10.0, low_open=True) for k in (0, 1))
         for k, value in enumerate((lo, hi)):
@@ -353,13 +376,18 @@ def _parse_stepping(r: Reader, doc: object):
         if lo > hi:
             raise r.fail(f, f"expected min <= max, got [{lo:g}, {hi:g}]")
         bounds[kind] = (lo, hi)
-    total = r.optional_number(d.get("total_time"), "stepping.total_time", low=0.0, low_open=True)
+    return bounds
+
+
+def _parse_total_time(r: Reader, value: object, field: str, pattern, bounds) -> float | None:
+    """The total time [s] or None (free), within what the duration bounds allow for the pattern."""
+    total = r.optional_number(value, field, low=0.0, low_open=True)
     if total is not None:
         lo, hi = total_time_range(pattern, bounds)
         if not lo <= total <= hi:
-            raise r.fail("stepping.total_time", f"the duration bounds allow a total time in "
+            raise r.fail(field, f"the duration bounds allow a total time in "
                          f"[{lo:g}, {hi:g}] s for this pattern, got {total:g}")
-    return pattern, bounds, total
+    return total
 
 
 def _unique_targets(r: Reader, boundary: tuple[BoundaryCondition, ...]) -> None:
@@ -399,27 +427,3 @@ def default_scenario(body_model: str = "human13", mass: float | None = None, hei
     body = load_body(body_model, mass, height)
     return Scenario(name=body.name, source="defaults", body_model=body_model, mass=body.mass,
                     height=body.height, slope=slope, friction=friction)
-
-
-def scenario_from_dict(d: dict, source: str) -> Scenario:
-    """A Scenario from its resolved form (``result.json``'s ``scenario``), checked like a scenario file."""
-    r = Reader(source)
-    keys = {f for f in Scenario.__dataclass_fields__}
-    # boundary_states: result files written before it existed had free ends
-    doc = r.mapping(d, "scenario", keys, keys - {"source", "validation", "boundary_states"})
-    # mass, object: result files written before issue 15 had forces only
-    loads = tuple(AppliedLoad(point=ld["point"], force=tuple(ld["force"]), moment=ld["moment"],
-                              mass=r.number(ld.get("mass", 0.0), f"scenario.loads[{i}].mass", 0.0, MASS_RANGE_KG[1]),
-                              object=ld.get("object", ""),
-                              clear_of_trunk=r.number(ld.get("clear_of_trunk", 0.0),
-                                                      f"scenario.loads[{i}].clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M))
-                  for i, ld in enumerate(r.sequence(doc["loads"], "scenario.loads")))
-    boundary = tuple(BoundaryCondition(**bc) for bc in r.sequence(doc["boundary"], "scenario.boundary"))
-    return Scenario(name=doc["name"], source=source, body_model=doc["body_model"], mass=float(doc["mass"]),
-                    height=float(doc["height"]), slope=float(doc["slope"]), friction=float(doc["friction"]),
-                    loads=loads, pattern=tuple(doc["pattern"]),
-                    duration_bounds={k: tuple(v) for k, v in doc["duration_bounds"].items()},
-                    total_time=doc["total_time"], boundary=boundary,
-                    boundary_states=tuple(doc.get("boundary_states", ("free", "free"))),
-                    samples_per_stage=int(doc["samples_per_stage"]), optimizer=dict(doc["optimizer"]),
-                    formulation=dict(doc["formulation"]), validation=dict(doc.get("validation", {})))

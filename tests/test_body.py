@@ -92,7 +92,7 @@ def test_wrong_types_and_limits(model_doc):
 def test_the_friction_cone_settings_are_optional_body_data(model_doc):
     """``mujoco.friction_cone`` and ``mujoco.impratio`` may be given (checked) or left out (human13's values:
     elliptic, 10, as ``MUJOCO_OPTIONAL`` documents); a bad one is a one-line error naming the field."""
-    from pipeline.body import MUJOCO_OPTIONAL
+    from pipeline.simulation_settings import MUJOCO_OPTIONAL
 
     assert parse_body(model_doc, "m.yaml").mujoco["friction_cone"] == "elliptic"
     doc = copy.deepcopy(model_doc)
@@ -148,3 +148,92 @@ def test_strength_errors_name_the_file_and_the_field(model_doc):
         body.strength()
     text = str(info.value)
     assert text.startswith("weak.yaml: coordinates[4].strength") and "effort_weight: 0" in text
+
+
+@pytest.mark.parametrize("changes,field,text", [
+    ({"LT": "l_heel"}, "foot_points.LT", "'l_heel' is already foot_points.LH; expected four distinct points"),
+    ({"LH": "l_toe"}, "foot_points.LT", "'l_toe' is already foot_points.LH; expected four distinct points"),
+    ({"LH": "hip"}, "foot_points.LH", "expected a point of the left foot (segment 'l_foot', rotated by l_ankle)"),
+    ({"LH": "l_hand", "LT": "r_hand"}, "foot_points.LH", "got 'l_hand', a point of segment 'l_forearm'"),
+    ({"LH": "r_heel", "RH": "l_heel"}, "foot_points.LH", "got 'r_heel', a point of segment 'r_foot'"),
+    ({"RT": "r_knee"}, "foot_points.RT", "expected a point of the right foot"),
+])
+def test_foot_points_are_the_heel_and_toe_of_each_foot(model_doc, changes, field, text):
+    """The code names a foot's contact points <side>_heel / <side>_toe on the segment its ankle rotates (pipeline.
+    limbs, results.step_lengths, the initial guess): anything else was a KeyError after the solve."""
+    doc = copy.deepcopy(model_doc)
+    doc["foot_points"].update(changes)
+    message = _error(doc)
+    assert f"bad.yaml: {field}: " in message and text in message
+    doc = copy.deepcopy(model_doc)
+    foot = next(s for s in doc["segments"] if s["name"] == "l_foot")
+    foot["points"]["l_sole"] = [0.05, -0.039]
+    doc["foot_points"]["LH"] = "l_sole"                      # on the left foot, but named otherwise
+    assert "foot_points.LH: expected 'l_heel' (the code names a foot's contact points" in _error(doc)
+    doc = copy.deepcopy(model_doc)
+    foot = next(s for s in doc["segments"] if s["name"] == "l_foot")
+    foot["points"]["l_heel"], foot["points"]["l_toe"] = foot["points"]["l_toe"], foot["points"]["l_heel"]
+    assert "foot_points.LT: expected the toe ahead of the heel" in _error(doc)
+
+
+def test_a_point_name_that_is_no_string_is_named(model_doc):
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][0]["points"][1] = [0.0, 0.1]
+    assert "segments[0].points.1: expected a point name (a non-empty string) as key, got int 1" in _error(doc)
+
+
+def test_a_segment_of_no_length_is_refused_at_parse_time(model_doc):
+    """Coinciding points (a knee at the hip, a toe on the heel) made MuJoCo's capsules and the limb geometry
+    degenerate (a ValueError, NaN); points farther than the body's height are typos."""
+    doc = copy.deepcopy(model_doc)
+    for seg in doc["segments"]:
+        if seg["name"] in ("r_thigh", "l_thigh", "r_shank", "l_shank"):
+            seg["points"] = {k: [0.0, 0.0] for k in seg["points"]}
+    text = _error(doc)
+    assert "segments[1].points.r_knee: expected a point at least 0.01 H" in text and "origin 'hip'" in text
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][3]["points"]["r_toe"] = [-0.0304, -0.039]                   # on the heel
+    assert "segments[3].points.r_toe" in _error(doc) and "point 'r_heel'" in _error(doc)
+    doc = copy.deepcopy(model_doc)
+    doc["segments"][2]["points"]["r_ankle"] = [0.0, -1e300]
+    assert "segments[2].points.r_ankle[1]: expected a number in [-1, 1]" in _error(doc)
+
+
+@pytest.mark.parametrize("edit,field,text", [
+    (lambda d: (d["segments"][0].update(joint="r_hip"), d["segments"][1].update(joint="trunk")),
+     "segments[0].joint", "the floating base is rotated by 'trunk'"),
+    (lambda d: d["coordinates"][1].update(limits=[-5.0, -1.0]), "coordinates[1].limits",
+     "expected limits that admit a hip height above the ground"),
+    (lambda d: d["coordinates"][1].update(limits=[3.0, None]), "coordinates[1].limits", "(1.08 m)"),
+    (lambda d: d["coordinates"][2].update(limits=[-1e300, 1e300]), "coordinates[2].limits[0]",
+     "expected a number in [-6.28319, 6.28319] rad"),
+    (lambda d: d["coordinates"][0].update(limits=[None, 1e300]), "coordinates[0].limits[1]",
+     "expected a number in [-1000, 1000] m (null for unbounded)"),
+    (lambda d: d["mujoco"].update(timestep=1e6), "mujoco.timestep", "expected a number in [1e-05, 0.01] s"),
+    (lambda d: d["mujoco"].update(contact_radius=10.0), "mujoco.contact_radius", "expected a number in (0, 0.05] m"),
+    (lambda d: d["mujoco"].update(contact_solref=[-1.0, -1.0]), "mujoco.contact_solref[0]", "time constant"),
+    (lambda d: d["mujoco"].update(contact_solref=[0.002, 0.0]), "mujoco.contact_solref[1]", "damping ratio"),
+    (lambda d: d["mujoco"].update(contact_solref=[0.0001, 1.0]), "mujoco.contact_solref[0]",
+     "at least twice the time step (0.0005 s"),
+    (lambda d: d["mujoco"].update(contact_solimp=[5.0, -3.0, 0.0, 0.5, 2.0]), "mujoco.contact_solimp[0]",
+     "expected a number in [0.0001, 0.9999]"),
+    (lambda d: d["mujoco"].update(contact_solimp=[0.99, 0.999, 0.0005, 0.5, 0.5]), "mujoco.contact_solimp[4]",
+     "power"),
+    (lambda d: d["mujoco"].update(point_inertia=1.0), "mujoco.point_inertia", "tiny inertia"),
+    (lambda d: d["mujoco"].update(servo_kp=-1.0), "mujoco.servo_kp", "expected a number in (0, 100000]"),
+])
+def test_body_values_out_of_any_sensible_range_are_refused(model_doc, edit, field, text):
+    doc = copy.deepcopy(model_doc)
+    edit(doc)
+    message = _error(doc)
+    assert f"bad.yaml: {field}: " in message and text in message
+
+
+def test_the_range_checks_keep_every_body_scenarios_accept_valid():
+    """The shipped body at the corners of the scenarios' mass and height range (and bench_campaign --wide's)."""
+    from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG
+
+    for mass in (*MASS_RANGE_KG, 40.0, 140.0):
+        for height in (*HEIGHT_RANGE_M, 1.40, 2.05):
+            body = load_body(mass=mass, height=height)
+            assert body.foot_points == {"LH": "l_heel", "LT": "l_toe", "RH": "r_heel", "RT": "r_toe"}

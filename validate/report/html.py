@@ -60,7 +60,8 @@ def _verdict(passed, info: bool = False) -> str:
 
 
 def _scenario_section(result: dict) -> str:
-    from pipeline.scenario import describe_loads, scenario_from_dict
+    from pipeline.scenario import describe_loads
+    from pipeline.scenario_record import scenario_from_dict
 
     d = result.get("scenario", {})
     try:

@@ -1,0 +1,90 @@
+"""The resolved scenario as ``result.json`` records it (``pipeline.results.scenario_dict``), read back.
+
+``validate``, ``report``, ``export`` and ``render`` read a run directory's scenario from there; it is checked
+like a scenario file (the same parsers and ranges), every problem one InputError line naming
+``scenario.<field>``.
+"""
+
+from __future__ import annotations
+
+from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
+from pipeline.scenario import (
+    BOUNDARY_STATES,
+    MAX_CLEAR_OF_TRUNK_M,
+    MAX_SAMPLES_PER_STAGE,
+    MAX_SLOPE_RAD,
+    Scenario,
+    _check_states,
+    _parse_boundary,
+    _parse_duration_bounds,
+    _parse_formulation,
+    _parse_optimizer,
+    _parse_pattern,
+    _parse_total_time,
+    _parse_validation,
+    check_name,
+)
+from pipeline.schema import Reader, describe
+from pipeline.zmp import AppliedLoad
+
+
+def scenario_from_dict(d: dict, source: str) -> Scenario:
+    """A Scenario from its resolved form (``result.json``'s ``scenario``, ``pipeline.results.scenario_dict``),
+    checked like a scenario file (the same parsers and ranges); every problem is one InputError line naming
+    ``scenario.<field>``."""
+    r = Reader(source)
+    keys = {f for f in Scenario.__dataclass_fields__}
+    # boundary_states: result files written before it existed had free ends
+    doc = r.mapping(d, "scenario", keys, keys - {"source", "validation", "boundary_states"})
+    name = check_name(r, doc["name"], "scenario.name")
+    model = r.string(doc["body_model"], "scenario.body_model")
+    if not model_path(model).exists():
+        raise r.fail("scenario.body_model", f"no body model '{model}' (expected a built-in name or a YAML file)")
+    mass = r.number(doc["mass"], "scenario.mass", *MASS_RANGE_KG)
+    height = r.number(doc["height"], "scenario.height", *HEIGHT_RANGE_M)
+    body = load_body(model, mass, height)
+    slope = r.number(doc["slope"], "scenario.slope", -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
+    friction = r.number(doc["friction"], "scenario.friction", 0.0, 10.0, low_open=True)
+    loads = tuple(_resolved_load(r, ld, f"scenario.loads[{i}]", body)
+                  for i, ld in enumerate(r.sequence(doc["loads"], "scenario.loads")))
+    pattern = _parse_pattern(r, doc["pattern"], "scenario.pattern")
+    bounds = _parse_duration_bounds(r, doc["duration_bounds"], "scenario.duration_bounds")
+    total = _parse_total_time(r, doc["total_time"], "scenario.total_time", pattern, bounds)
+    boundary = tuple(_parse_boundary(r, bc, f"scenario.boundary[{i}]", body)
+                     for i, bc in enumerate(r.sequence(doc["boundary"], "scenario.boundary", min_length=1)))
+    states = ("free", "free")
+    if "boundary_states" in doc:
+        pair = r.sequence(doc["boundary_states"], "scenario.boundary_states", length=2)
+        start, end = (r.string(pair[k], f"scenario.boundary_states[{k}]", list(BOUNDARY_STATES)) for k in (0, 1))
+        states = _check_states(r, start, end, pattern, "scenario.boundary_states")
+    samples = r.integer(doc["samples_per_stage"], "scenario.samples_per_stage", 2, MAX_SAMPLES_PER_STAGE)
+    optimizer = _parse_optimizer(r, doc["optimizer"], "scenario.optimizer", complete=True)
+    formulation = _parse_formulation(r, doc["formulation"], body.coordinates, "scenario.formulation")
+    validation = _parse_validation(r, doc.get("validation", {}), "scenario.validation")
+    return Scenario(name=name, source=source, body_model=model, mass=mass, height=height, slope=slope,
+                    friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds, total_time=total,
+                    boundary=boundary, boundary_states=states, samples_per_stage=samples, optimizer=optimizer,
+                    formulation=formulation, validation=validation)
+
+
+def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
+    """One resolved load (``AppliedLoad`` as data): a force at a point, or a carried object's share."""
+    # mass, object, clear_of_trunk: result files written before issue 15 had forces only
+    d = r.mapping(item, f, {"point", "force", "moment", "mass", "object", "clear_of_trunk"},
+                  {"point", "force", "moment"})
+    point = r.string(d["point"], f"{f}.point", list(body.point_names))
+    force = r.vector2(d["force"], f"{f}.force")
+    moment = r.number(d["moment"], f"{f}.moment")
+    mass = r.number(d.get("mass", 0.0), f"{f}.mass", 0.0, MASS_RANGE_KG[1])
+    clear = r.number(d.get("clear_of_trunk", 0.0), f"{f}.clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M)
+    if not mass:
+        obj = d.get("object", "")
+        if obj != "":
+            raise r.fail(f"{f}.object", f"only a carried object's share (a load with a mass) has one, got "
+                         f"{describe(obj)}")
+        return AppliedLoad(point=point, force=force, moment=moment, clear_of_trunk=clear)
+    obj = check_name(r, d.get("object"), f"{f}.object", "the object's bodies in the MJCF")
+    if force != (0.0, 0.0) or moment != 0.0:
+        raise r.fail(f, f"a carried object's share has no force or moment (its weight follows from its mass), got "
+                     f"force {list(force)}, moment {moment:g}")
+    return AppliedLoad(point=point, force=force, moment=moment, mass=mass, object=obj, clear_of_trunk=clear)
