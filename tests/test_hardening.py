@@ -235,6 +235,26 @@ def test_a_truncated_replay_or_a_validation_file_of_the_wrong_shape_is_named(tmp
     assert _read_validation(validation)["passed"]
 
 
+def test_a_realism_section_of_the_wrong_shape_is_named(tmp_path):
+    """result.json's realism section as report reads it: a figure that is no mapping, a value that is text, a band
+    that is not [low, high] with low < high, a verdict that is not true/false/null: InputError naming the field;
+    a well-formed section (and none) reads."""
+    from validate.report.figures import _realism_figures
+
+    path = tmp_path / "result.json"
+    good = {"value": 1.0, "unit": "m/s", "range": [1.2, 1.4], "outside": True, "source": "Winter"}
+    assert _realism_figures({"speed_mean": good}, path) == {"speed_mean": good}
+    assert _realism_figures(None, path) == {}
+    for figures, field in (([1, 2], "realism: expected a mapping"),
+                           ({"cadence": "abc"}, "realism.cadence: expected a mapping"),
+                           ({"cadence": {**good, "value": "fast"}}, "realism.cadence.value: expected a number"),
+                           ({"cadence": {**good, "range": [2.0, 1.0]}}, "realism.cadence.range: expected null or"),
+                           ({"cadence": {**good, "range": [1.0]}}, "realism.cadence.range: expected null or"),
+                           ({"cadence": {**good, "outside": "yes"}}, "realism.cadence.outside: expected true")):
+        with pytest.raises(InputError, match=re.escape(f"result.json: {field}")):
+            _realism_figures(figures, path)
+
+
 @pytest.mark.parametrize("option,value", [("--fps", "nan"), ("--fps", "0"), ("--fps", "-5"), ("--fps", "inf"),
                                           ("--height", "-5"), ("--width", "0"), ("--width", "100000")])
 def test_render_numbers_must_be_finite_and_positive(tmp_path, capsys, option, value):

@@ -103,6 +103,40 @@ def series_figure(motion, t, columns: dict[str, np.ndarray], ylabel: str, title:
     _save(fig, path)
 
 
+def _realism_figures(figures, path: Path) -> dict:
+    """result.json's ``realism`` section (``pipeline.realism``) checked for what the figure and the page read:
+    per figure a mapping with ``value`` (a number or null), ``unit`` (text), ``range`` (null or [low, high],
+    low < high) and ``outside`` (true, false or null); {} when absent.  Anything else is an InputError naming
+    the field."""
+    if figures is None:
+        return {}
+    if not isinstance(figures, dict):
+        raise InputError(str(path), "realism", f"expected a mapping of figure name to its figure, got "
+                         f"{describe(figures)}")
+
+    def number(x) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    for name, f in figures.items():
+        field = f"realism.{name}"
+        if not isinstance(f, dict) or not {"value", "unit", "range", "outside"} <= set(f):
+            raise InputError(str(path), field, f"expected a mapping with value, unit, range and outside, got "
+                             f"{describe(f)}")
+        if f["value"] is not None and not number(f["value"]):
+            raise InputError(str(path), f"{field}.value", f"expected a number or null, got {describe(f['value'])}")
+        if not isinstance(f["unit"], str):
+            raise InputError(str(path), f"{field}.unit", f"expected text, got {describe(f['unit'])}")
+        band = f["range"]
+        if band is not None and not (isinstance(band, list) and len(band) == 2 and all(map(number, band))
+                                     and np.all(np.isfinite(band)) and band[0] < band[1]):
+            raise InputError(str(path), f"{field}.range", f"expected null or [low, high] with low < high, got "
+                             f"{describe(band)}")
+        if f["outside"] is not None and not isinstance(f["outside"], bool):
+            raise InputError(str(path), f"{field}.outside", f"expected true, false or null, got "
+                             f"{describe(f['outside'])}")
+    return figures
+
+
 def realism_figure(motion, figures: dict, path: Path) -> None:
     """realism.png: each realism figure (``pipeline.realism``) against its normative range.
 
@@ -202,8 +236,8 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
                         trailing, leading).actuated(body)
     series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
-    figures = motion.result.get("realism")
-    if isinstance(figures, dict) and figures:
+    figures = _realism_figures(motion.result.get("realism"), d / "result.json")
+    if figures:
         written.append(d / "realism.png")
         realism_figure(motion, figures, written[-1])
     from validate.report.html import write_html
