@@ -233,16 +233,17 @@ def parse_body(doc: object, source: str, mass: float | None = None, height: floa
     segments, owner = _parse_segments(r, top["segments"], coords, kinds, m, h)
 
     foot_points = _parse_foot_points(r, top["foot_points"], segments, owner)
-    _check_pelvis_height(r, segments, owner, foot_points, lower, upper)
 
     mujoco = parse_mujoco(r, top["mujoco"])
 
     total = sum(seg.mass for seg in segments)
     if abs(total - m) > 1e-6 * m:
         raise r.fail("segments", f"mass fractions must add up to 1, they add up to {total / m:.6f}")
-    return Body(name=name, source=source, mass=m, height=h, coordinates=coords, kinds=kinds,
+    body = Body(name=name, source=source, mass=m, height=h, coordinates=coords, kinds=kinds,
                 lower=lower, upper=upper, segments=segments, point_owner=owner,
                 foot_points=foot_points, mujoco=mujoco, strength_per_kg=strength)
+    _check_pelvis_height(r, body)
+    return body
 
 
 def _parse_coordinates(r: Reader, items: object):
@@ -387,21 +388,11 @@ def _parse_foot_points(r: Reader, doc: object, segments, owner: dict) -> dict[st
     return out
 
 
-def _check_pelvis_height(r: Reader, segments, owner: dict, feet: dict, lower, upper) -> None:
+def _check_pelvis_height(r: Reader, body: Body) -> None:
     """``pelvis_y`` (the hip's height above the ground) must allow a height between 0 and the leg's length."""
-    by_name = {seg.name: seg for seg in segments}
-
-    def reach(point: str) -> float:            # the hip-to-point chain's length (Body.reach_from_root)
-        seg = by_name[owner[point]]
-        total = float(np.linalg.norm(seg.points[point]))
-        while seg.parent is not None:
-            parent = by_name[seg.parent]
-            total += float(np.linalg.norm(parent.points.get(seg.origin, np.zeros(2))))   # hip: zero
-            seg = parent
-        return total
-
-    leg = max(reach(p) for p in feet.values())
-    i = COORDINATES.index("pelvis_y")
+    leg = max(body.reach_from_root(p) for p in body.foot_points.values())
+    i = body.coordinate_index("pelvis_y")
+    lower, upper = body.lower, body.upper
     if not (upper[i] > 0.0 and lower[i] < leg):
         raise r.fail(f"coordinates[{i}].limits", f"expected limits that admit a hip height above the ground (0) "
                      f"and below the farthest this body's foot points reach from the hip ({leg:.2f} m), e.g. "

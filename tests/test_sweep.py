@@ -167,6 +167,14 @@ def test_a_solve_past_its_deadline_stops_with_status_timeout_and_keeps_its_best_
 # ----------------------------------------------------------------------------- running sweeps
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def read_csv(path: Path) -> list[dict]:
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -190,6 +198,14 @@ def test_a_sweep_on_a_two_worker_cluster_writes_points_tables_and_figure_and_res
         for name in ("trajectory.csv", "solution.npz", "model.xml", "point.json", "frames.png"):
             assert (d / name).is_file(), name
     assert [r["passed"] for r in rows] == ["True", "True", "True", "False"]           # the impossible one alone
+    # the columns a sweep file's figure may name, known before solving, are every numeric column the rows got
+    from pipeline.app.sweepfile import load_sweep
+    from pipeline.app.sweeptable import figure_columns
+
+    sweep = load_sweep(path)
+    names = set(figure_columns(sweep.axes, [p.scenario for p in sweep.points]))
+    numeric = {k for row in rows for k, v in row.items() if _is_number(v)}
+    assert numeric and numeric <= names, sorted(numeric - names)
     assert rows[3]["status"] in ("infeasible", "iteration_limit", "failed") and rows[3]["validation_passed"] == ""
     for row in rows[:3]:
         validation = json.loads((out / row["dir"] / "validation.json").read_text())

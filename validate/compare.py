@@ -16,7 +16,7 @@ from pipeline.scenario import VALIDATION_THRESHOLDS
 from pipeline.zmp import ZMPModel
 from validate.inverse import inverse_zmp
 from validate.plan import Plan
-from validate.replay import FOOT_KEYS, ReplayRecord, replay
+from validate.replay import FOOT_KEYS, ReplayRecord, replay, replay_times
 
 #: check -> default threshold (a number: value <= threshold passes; a bool: the value must equal it).
 DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
@@ -122,12 +122,6 @@ def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
     return filtfilt(b, a, np.concatenate([head, x, tail]), axis=0, padtype=None)[pad:pad + len(x)]
 
 
-def _replay_grid(plan: Plan) -> np.ndarray:
-    """The replay's instants over the whole motion [s] (a replay that diverged records fewer)."""
-    dt = plan.model.opt.timestep
-    return np.arange(int(round(plan.total_time / dt)) + 1) * dt
-
-
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
     """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay; the plan's and
     the replay's excursions past the joint ranges (``joint_range_excess``)."""
@@ -171,7 +165,7 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
             "replay_completed": rec.diverged_at_s is None,
             "cop_zmp_rms_unfiltered_m": float(np.sqrt(np.mean(raw_err[raw_loaded] ** 2))) if np.any(raw_loaded)
             else float("nan"),
-            "joint_range_excess_rad": joint_range_excess(body, plan.state(_replay_grid(plan))[0]),
+            "joint_range_excess_rad": joint_range_excess(body, plan.state(replay_times(plan))[0]),
             "replay_joint_range_excess_rad": joint_range_excess(body, rec.q)}
 
 
@@ -180,9 +174,7 @@ def joint_range_excess(body, q: np.ndarray) -> float:
     an infinite bound is none); 0 within them.  On the plan it is the joint-range check (the replay's MuJoCo
     limits are off, ``replay``'s docstring); on the replay, how far tracking took a joint past its range
     (reported; ``tracking_max_err_rad`` bounds it for the joints)."""
-    with np.errstate(invalid="ignore"):
-        past = np.maximum(q - body.upper, body.lower - q)
-    return float(np.max(past, initial=0.0)) if past.size else 0.0
+    return float(np.max(np.maximum(q - body.upper, body.lower - q), initial=0.0))
 
 
 def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:

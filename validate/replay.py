@@ -88,6 +88,12 @@ FEEDBACK_OMEGA = 20.0
 DIVERGENCE_LIMIT = 1.0
 
 
+def replay_times(plan: Plan) -> np.ndarray:
+    """The replay's instants [s]: every MuJoCo time step of the whole motion (one that diverges records fewer)."""
+    dt = plan.model.opt.timestep
+    return np.arange(int(round(plan.total_time / dt)) + 1) * dt
+
+
 def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     """Simulate the plan, in its own model, from its initial state."""
     import time
@@ -97,8 +103,8 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     body = plan.body
     loads = plan.scenario.loads
     dt = model.opt.timestep
-    n = int(round(plan.total_time / dt))
-    t = np.arange(n + 1) * dt
+    t = replay_times(plan)
+    n = len(t) - 1
     q, qd, qdd = plan.state(t)
     kin = Kinematics(body)
     zmp_model = ZMPModel.on_slope(kin, plan.scenario.slope, plan.scenario.loads)

@@ -164,14 +164,20 @@ def realism_figure(motion, figures: dict, path: Path) -> None:
     _save(fig, path)
 
 
-def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The replay's times [s] and CoP [m] from replay.npz (InputError naming the file when unreadable)."""
+def read_replay_arrays(path: Path, *keys: str) -> tuple[np.ndarray, ...]:
+    """The arrays ``keys`` of a replay.npz (``validate.compare.write_replay``) as floats; InputError naming the
+    file when it is unreadable, truncated or lacks one of them (its shapes are the caller's to check)."""
     try:
         with np.load(path) as z:
-            t, cop = np.asarray(z["t"], float), np.asarray(z["cop"], float)
+            return tuple(np.asarray(z[k], float) for k in keys)
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         raise InputError(str(path), "", f"unreadable or truncated ({exc}); expected the replay.npz "
                          "'gaitzmp validate' writes") from None
+
+
+def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The replay's times [s] and CoP [m] from replay.npz (InputError naming the file when unreadable)."""
+    t, cop = read_replay_arrays(path, "t", "cop")
     if t.ndim != 1 or cop.shape != t.shape:
         raise InputError(str(path), "cop", f"expected one value per time (t {t.shape}), got {cop.shape}")
     return t, cop

@@ -19,7 +19,6 @@ that needs no system ffmpeg.
 from __future__ import annotations
 
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -44,12 +43,9 @@ def motion_frames(plan, source: str, fps: float) -> tuple[np.ndarray, np.ndarray
     path = Path(plan.directory) / "replay.npz"
     if not path.is_file():
         raise InputError(str(path), "", "missing: run 'gaitzmp validate' first, or use --source plan")
-    try:
-        with np.load(path) as z:
-            t_rec, q_rec = np.asarray(z["t"], float), np.asarray(z["q"], float)
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-        raise InputError(str(path), "", f"unreadable or truncated ({exc}); expected the replay.npz "
-                         "'gaitzmp validate' writes") from None
+    from validate.report.figures import read_replay_arrays
+
+    t_rec, q_rec = read_replay_arrays(path, "t", "q")
     if q_rec.ndim != 2 or q_rec.shape[1] != plan.body.n_coordinates or len(t_rec) != len(q_rec) or len(t_rec) < 2:
         raise InputError(str(path), "q", f"expected (n, {plan.body.n_coordinates}) coordinates with n times")
     t = np.arange(t_rec[0], t_rec[-1] + 1e-12, 1.0 / fps)
