@@ -41,6 +41,8 @@ class Prediction:
     #: ``(factor, x)``: the largest fraction of the loads and slope the load continuation solved, and that
     #: motion (a design vector of ``problem``'s layout), when the whole load was not (None otherwise)
     partial: tuple[float, np.ndarray] | None = None
+    #: ``_free_ends_probe``'s record, when a task with steady or rest ends could not be solved (None otherwise)
+    probe: dict | None = None
 
 
 def options_for(scenario: Scenario) -> Options:
@@ -110,6 +112,8 @@ def scaled_scenario(scenario: Scenario, factor: float) -> Scenario:
 
 #: Outcomes that end a prediction at once, whatever the strategy: the user's Ctrl-C, the time limit.
 STOPPED = ("interrupted", "timeout")
+#: Iterations each phase of the free-ends probe (``_free_ends_probe``) may take.
+PROBE_MAX_ITERATIONS = 300
 
 
 def _direct(problem: Problem, x0: np.ndarray, backend: str, iterations: int, tolerance: float, log,
@@ -205,6 +209,46 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     return last, phases, solved, x
 
 
+def _free_ends_probe(scenario: Scenario, backend: str, iterations: int, tolerance: float, log, offset: int,
+                     deadline: float | None = None) -> tuple[dict, list, SolveResult]:
+    """Why a task with steady or rest ends failed: the same scenario with free start and end states.
+
+    The paper's ends (``free``) let a motion start fast and end slow: over the
+    motion the ground then resists only part of the loads on average (Eq. 6
+    summed over the samples: the mean tangential reaction is the static one
+    plus ``M (v_end - v_start) / T``, v the centre of mass's horizontal
+    velocity), the body's momentum the rest.  A steady or resting task cannot
+    do that.  So when the free-ended problem converges and the steady one does
+    not, the end states are what the body cannot meet with these loads, and
+    the numbers say by how much momentum the free motion carries them.  One
+    direct solve (phases 1 and 2, each at most ``PROBE_MAX_ITERATIONS``
+    iterations, no continuation) from the free problem's own generic guess;
+    not checked between its samples nor validated (a diagnostic, not a plan).
+
+    Returns the record (``result.json``'s ``free_ends_probe``: status,
+    iterations, cost, the centre of mass's speed at the start and end [m/s],
+    the mean tangential ground reaction over the motion and the static one
+    [N]), the phase records and the solve's result.
+    """
+    free = replace(scenario, boundary_states=("free", "free"))
+    problem, x0, _ = build_problem(free)
+    result, parts, _ = _direct(problem, x0, backend, min(iterations, PROBE_MAX_ITERATIONS), tolerance, log, offset,
+                               deadline)
+    phases = [dict(p, phase=f"free ends: {p['phase']}") for p in parts]
+    ev = problem.evaluate(result.x)
+    z = problem.zmp_model
+    m = z.mass_values
+    v = ev.kinematics.subset(z.points).vel[:, :len(z.mass_points), 0] @ m / m.sum()    # (n,) centre of mass
+    total = float(ev.durations.sum())
+    mean_ft = float((problem.samples.weight * ev.dt) @ ev.zmp.tangential) / total
+    static_ft, _ = z.static_reaction(problem.body.mass)
+    record = {"boundary_states": ["free", "free"], "status": result.status.value, "converged": result.converged,
+              "iterations": result.iterations, "cost": float(result.cost),
+              "com_speed_start_m_s": float(v[0]), "com_speed_end_m_s": float(v[-1]),
+              "tangential_reaction_mean_N": mean_ft, "tangential_reaction_static_N": float(static_ft)}
+    return record, phases, result
+
+
 def _strength_continuation(problem: Problem, kinematic: SolveResult, backend: str, iterations: int,
                            tolerance: float, log, offset: int,
                            deadline: float | None = None) -> tuple[SolveResult, list]:
@@ -270,8 +314,11 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
     reasons in ``statics``); otherwise, when the scenario has loads or a
     slope, strategy ``load-continuation`` (``_continuation``) solves it
     again with the loads and slope scaled up from zero, and its answer is
-    taken when it reaches the whole load.  ``max_iterations`` applies to
-    each solve; the continuation takes at most ``CONTINUATION_MAX_STEPS``
+    taken when it reaches the whole load.  When none of that converges for a
+    task with steady or rest ends whose statics allow the loads and whose
+    phase 1 converged, ``_free_ends_probe`` solves it with free ends, for the
+    diagnosis (``Prediction.probe``: are the end states what the body cannot
+    meet?).  ``max_iterations`` applies to each solve; the continuation takes at most ``CONTINUATION_MAX_STEPS``
     steps, so the verdict does not depend on the machine's speed.
 
     ``perturbation = (relative, seed)`` multiplies the initial guess by
@@ -365,11 +412,23 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
                 strategy = {"name": f"{strategy['name']}, then load-continuation", "load_factor_solved": solved}
                 partial = (solved, solved_x) if solved > 0 else None
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
+    probe = None
+    if (not result.converged and result.status.value not in (*STOPPED, "failed")
+            and scenario.boundary_states != ("free", "free") and (statics is None or statics.feasible)
+            and kinematic.converged):          # a kinematic phase that failed: the ends are not what to probe
+        probe, steps, free = _free_ends_probe(scenario, backend, iterations, tolerance, log, result.iterations,
+                                              deadline)
+        phases += steps
+        result = replace(result, iterations=result.iterations + sum(p["iterations"] for p in steps),
+                         evaluations=result.evaluations + sum(p["evaluations"] for p in steps))
+        if free.status.value in STOPPED:         # the user's Ctrl-C or the time limit: stop as they say, this best
+            result = replace(result, status=free.status,
+                             message=f"{result.message}; {free.status.value} during the free-ends probe")
     scenario, problem, result, strategy = between_samples_gate(scenario, problem, template, result, phases,
                                                                 strategy, backend, iterations, tolerance, log,
                                                                 deadline)
     return Prediction(scenario, problem, template, x0, result, initial_violations,
-                      time.perf_counter() - begin, backend, checks, phases, strategy, statics, partial)
+                      time.perf_counter() - begin, backend, checks, phases, strategy, statics, partial, probe)
 
 
 __all__ = ["Prediction", "IncompatibleStart", "predict", "build_problem", "check_gradients", "IterationRecord"]

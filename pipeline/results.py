@@ -135,6 +135,43 @@ def partial_limits(problem, factor: float, x: np.ndarray) -> list[str]:
     return out
 
 
+def _ends_phrase(states) -> str:
+    """What a task's ``boundary_states`` ask, for a sentence: "a steady motion", "a motion at rest at its start"."""
+    start, end = states
+    if start == "steady":
+        return "a steady motion"
+    rest = [side for side, state in (("start", start), ("end", end)) if state == "rest"]
+    return f"a motion at rest at its {' and '.join(rest)}" if rest else "these end states"
+
+
+#: Below this share of the static tangential reaction the free motion's momentum is not what carried the loads.
+MOMENTUM_SHARE = 0.05
+
+
+def probe_notes(probe: dict, scenario) -> list[str]:
+    """The diagnosis sentence of ``pipeline.predict._free_ends_probe``'s record (empty for None)."""
+    if probe is None:
+        return []
+    what = _ends_phrase(scenario.boundary_states)
+    head = "with free start and end states (the paper's formulation)"
+    if probe["status"] in ("interrupted", "timeout"):
+        return [f"{head} the same scenario was being solved when the prediction stopped ({probe['status']})"]
+    if not probe["converged"]:
+        return [f"{head} a direct solve of the same scenario does not converge either ({probe['status']}, "
+                f"{probe['iterations']} iterations): not only the end states asked for stand in the way"]
+    v0, v1 = probe["com_speed_start_m_s"], probe["com_speed_end_m_s"]
+    mean, static = probe["tangential_reaction_mean_N"], probe["tangential_reaction_static_N"]
+    text = (f"{head} the same scenario converges ({probe['iterations']} iterations; not validated), its centre of "
+            f"mass moving at {v0:.2f} m/s at the start and {v1:.2f} m/s at the end")
+    if abs(static) > 1.0 and (static - mean) / static > MOMENTUM_SHARE:
+        text += (f": over it the ground resists on average {mean:.0f} N of the {static:.0f} N the loads and "
+                 f"slope need at rest (Eq. 6), the momentum it loses the rest; {what} loses none and must "
+                 f"resist all {static:.0f} N, which the solves above found no way to do")
+    else:
+        text += f": it is {what} that the motion cannot meet"
+    return [text]
+
+
 def diagnosis(problem, statics=None) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
 
@@ -296,6 +333,8 @@ def write_results(prediction, out_dir) -> dict:
         diagnosed = bool(causes) and _kinematic_phases(prediction)[-1]["status"] == "infeasible"
     if not res.converged and prediction.partial is not None:
         causes += partial_limits(problem, *prediction.partial)
+    if not res.converged:
+        causes += probe_notes(getattr(prediction, "probe", None), problem.scenario)
     summary = {
         "status": res.status.value,
         "converged": res.converged,
@@ -325,6 +364,7 @@ def write_results(prediction, out_dir) -> dict:
         "between_samples": between_samples(problem, ev),
         "diagnosis": causes,
         "statics": None if prediction.statics is None else prediction.statics.as_dict(),
+        "free_ends_probe": getattr(prediction, "probe", None),
         "realism": realism(Motion.of_solution(problem, res.x), problem.kin, problem.zmp_model),
         "binding": [] if res.converged or diagnosed else binding_limits(problem, res.x),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},

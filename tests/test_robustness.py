@@ -125,15 +125,19 @@ def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
                for cause in doc["diagnosis"]), doc["diagnosis"]
     assert json.loads((tmp_path / "run" / "result.json").read_text())["statics"]["feasible"] is False
     assert pred.strategy["name"] == "direct"              # statics say no: no continuation is tried
+    assert pred.probe is None                              # nor the free-ends probe
 
 
 def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(tmp_path):
-    """600 N at the shoulder: within the statics (706 N; standing reaches the toe up to 624 N), but the solve
-    stops infeasible (the feasible edge lies between 550 and 575 N, README).  The diagnosis says how far the
-    continuation got and which joint ranges that motion already uses up."""
+    """600 N at the shoulder: within the statics (706 N; standing reaches the toe up to 624 N), but the steady
+    push stops infeasible (the feasible edge lies between 550 and 575 N, README).  The diagnosis says how far the
+    continuation got and which joint ranges that motion already uses up, and what the same push does with the
+    paper's free ends (measured: converges, its centre of mass from 3.8 to -2.4 m/s, the ground resisting 412 of
+    the 600 N on average): the steady ends are what the body cannot meet."""
     from validate.mjcf import write_run
 
     scenario = _push_500(name="push-600", loads=(AppliedLoad("shoulder", (-600.0, 0.0)),))
+    assert scenario.boundary_states == ("steady", "steady")
     pred = predict(scenario)
     assert pred.result.status.value == "infeasible"
     assert pred.statics is not None and pred.statics.feasible
@@ -141,6 +145,18 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
     doc = write_run(pred, tmp_path / "run")
     first = doc["diagnosis"][0]
     assert first.startswith("the largest load the continuation solved") and "ankle at its upper limit" in first
+    probe = doc["free_ends_probe"]
+    assert probe["converged"] and [p["phase"] for p in pred.phases][-2:] == ["free ends: kinematic",
+                                                                             "free ends: full"]
+    # Eq. 6 summed over the motion: the mean tangential reaction is the static one plus M dv / T
+    mass = scenario.mass
+    momentum = mass * (probe["com_speed_end_m_s"] - probe["com_speed_start_m_s"]) / scenario.total_time
+    assert probe["tangential_reaction_static_N"] == pytest.approx(600.0)
+    assert probe["tangential_reaction_mean_N"] == pytest.approx(600.0 + momentum, abs=6.0)
+    assert probe["com_speed_start_m_s"] > probe["com_speed_end_m_s"] + 1.0      # it spends momentum
+    assert any(c.startswith("with free start and end states (the paper's formulation) the same scenario "
+                            "converges") and "of the 600 N the loads and slope need at rest" in c
+               for c in doc["diagnosis"]), doc["diagnosis"]
 
 
 def test_a_pickup_that_needs_the_strength_continuation_converges_and_validates(tmp_path, monkeypatch):

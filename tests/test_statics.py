@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -249,3 +250,41 @@ def test_the_binding_limits_name_the_strength_limit_and_its_joints():
     assert len(notes) == 1 and f"({limit:g} of strength;" in notes[0] and "ankle" in notes[0], notes
     free, x1, _ = build_problem(replace(scenario, formulation={**scenario.formulation, "strength_limit": 0.0}))
     assert not any("strength" in n for n in binding_limits(free, x1))
+
+
+def _probe(**changes) -> dict:
+    record = {"boundary_states": ["free", "free"], "status": "converged", "converged": True, "iterations": 153,
+              "cost": 4.46, "com_speed_start_m_s": 3.75, "com_speed_end_m_s": -2.36,
+              "tangential_reaction_mean_N": 412.0, "tangential_reaction_static_N": 600.0}
+    return {**record, **changes}
+
+
+@pytest.mark.parametrize("states, phrase", [(("steady", "steady"), "a steady motion"),
+                                            (("rest", "rest"), "a motion at rest at its start and end"),
+                                            (("free", "rest"), "a motion at rest at its end")])
+def test_the_free_ends_probe_says_what_momentum_carried(states, phrase):
+    """A free-ended motion that converged by losing momentum (the 600 N push's, as measured): the sentence
+    gives its speeds and how much of the loads the ground resisted; one that kept its momentum (the ground
+    resisting 98 % of the static reaction) blames the end states alone; none when there was no probe."""
+    from pipeline.results import probe_notes
+
+    scenario = SimpleNamespace(boundary_states=states)
+    (text,) = probe_notes(_probe(), scenario)
+    assert "converges (153 iterations; not validated)" in text and "at 3.75 m/s at the start and -2.36 m/s" in text
+    assert "resists on average 412 N of the 600 N" in text and phrase in text and "loses none" in text
+    (kept,) = probe_notes(_probe(tangential_reaction_mean_N=588.0), scenario)
+    assert "resists" not in kept and f": it is {phrase}" in kept and kept.endswith("that the motion cannot meet")
+    pulled = probe_notes(_probe(tangential_reaction_mean_N=-200.0, tangential_reaction_static_N=-300.0), scenario)
+    assert "resists on average -200 N of the -300 N" in pulled[0]          # a pull: the same share, other sign
+    assert probe_notes(None, scenario) == []
+
+
+def test_the_free_ends_probe_that_fails_or_stops_says_so():
+    from pipeline.results import probe_notes
+
+    scenario = SimpleNamespace(boundary_states=("steady", "steady"))
+    (failed,) = probe_notes(_probe(status="infeasible", converged=False, iterations=412), scenario)
+    assert "does not converge either (infeasible, 412 iterations)" in failed
+    assert "not only the end states asked for" in failed
+    (stopped,) = probe_notes(_probe(status="interrupted", converged=False), scenario)
+    assert stopped.endswith("when the prediction stopped (interrupted)")
