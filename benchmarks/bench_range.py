@@ -13,7 +13,9 @@ ZMP on a flat foot with the planning margins.
 
 Run: ``python benchmarks/bench_range.py`` (about 6 minutes on 2 cores), or
 ``--forces 0 250 500 --slopes 0.3`` for a part of it, ``--no-validate`` to
-skip MuJoCo.
+skip MuJoCo, ``--free-ends`` to solve every point with the paper's free start
+and end states instead of the scenarios' steady ones (README, "Steady ends
+against free ends").
 """
 
 from __future__ import annotations
@@ -64,10 +66,15 @@ def main() -> None:
     parser.add_argument("--slopes", type=float, nargs="*", default=[round(s, 1) for s in np.arange(-0.5, 0.61, 0.1)],
                         help="slopes [rad] (climb-0.5 with its slope changed)")
     parser.add_argument("--no-validate", action="store_true", help="optimize only")
+    parser.add_argument("--free-ends", action="store_true", help="free start and end states (the paper's)")
     args = parser.parse_args()
+    ends = ("free", "free") if args.free_ends else None
 
     push = load_scenario("push-250")
     climb = load_scenario("climb-0.5")
+    if ends is not None:
+        push, climb = (replace(sc, boundary_states=ends) for sc in (push, climb))
+    print(f"end states: push {'/'.join(push.boundary_states)}, climb {'/'.join(climb.boundary_states)}")
     factor, balance = load_limit(push, options_for(push))
     limit_n = factor * abs(push.loads[0].force[0])
     up, _ = slope_limit(climb, options_for(climb), +1.0)

@@ -288,3 +288,34 @@ def test_the_free_ends_probe_that_fails_or_stops_says_so():
     assert "not only the end states asked for" in failed
     (stopped,) = probe_notes(_probe(status="interrupted", converged=False), scenario)
     assert stopped.endswith("when the prediction stopped (interrupted)")
+
+
+def test_the_free_ends_probe_runs_after_a_failed_steady_task_and_a_stop_in_it_stops_the_prediction(monkeypatch):
+    """A solver that fails the steady walk's phase 2 and is interrupted in the probe: the probe comes after the
+    steady solve (its phases 1 and 2 with free ends), and the prediction ends interrupted, as a Ctrl-C anywhere
+    ends it, with the probe's record saying so."""
+    import pipeline.predict as predict_module
+    from pipeline.solve import SolveResult, Status
+
+    calls = []
+
+    def fake(problem, x, **kw):
+        free = problem.scenario.boundary_states == ("free", "free")
+        kinematic = problem.options.stability_weight == 0.0
+        calls.append((free, kinematic))
+        status = Status.CONVERGED if kinematic else (Status.INTERRUPTED if free else Status.INFEASIBLE)
+        return SolveResult(np.asarray(x, float), status, 1.0, {}, 10, 10, 0.0)
+
+    monkeypatch.setattr(predict_module, "solve", fake)
+    pred = predict_module.predict(load_scenario("walk"))
+    assert calls == [(False, True), (False, False), (True, True), (True, False)]
+    assert pred.result.status.value == "interrupted" and "during the free-ends probe" in pred.result.message
+    assert pred.probe["status"] == "interrupted" and pred.result.iterations == 40
+
+
+def test_a_task_that_converges_is_not_probed():
+    from tests.optimized import optimized
+
+    pred = optimized("walk")
+    assert pred.result.converged and pred.probe is None
+    assert not any(p["phase"].startswith("free ends") for p in pred.phases)
