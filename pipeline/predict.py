@@ -209,44 +209,59 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
     return last, phases, solved, x
 
 
+def momentum_figures(problem: Problem, x: np.ndarray) -> dict:
+    """The motion's momentum balance along the ground, for ``_free_ends_probe``.
+
+    F_t (``pipeline.zmp``, its tangential line) summed over the motion with
+    the trapezoid weights of the samples: the time-mean tangential ground
+    reaction is the static one (loads, slope) plus ``M (v_end - v_start) / T``,
+    M the body's mass and any carried object's, v its centre of mass's
+    velocity along the ground.  Returns that velocity at the start and end
+    [m/s] and the mean and static tangential reactions [N].
+    """
+    ev = problem.evaluate(x)
+    z = problem.zmp_model
+    m = z.mass_values                                          # the body's point masses and the held objects
+    v = ev.kinematics.subset(z.points).vel[:, :len(z.mass_points), 0] @ m / m.sum()
+    mean_ft = float((problem.samples.weight * ev.dt) @ ev.zmp.tangential) / float(ev.durations.sum())
+    static_ft, _ = z.static_reaction(problem.body.mass)
+    return {"com_velocity_start_m_s": float(v[0]), "com_velocity_end_m_s": float(v[-1]),
+            "tangential_reaction_mean_N": mean_ft, "tangential_reaction_static_N": float(static_ft)}
+
+
 def _free_ends_probe(scenario: Scenario, backend: str, iterations: int, tolerance: float, log, offset: int,
-                     deadline: float | None = None) -> tuple[dict, list, SolveResult]:
+                     deadline: float | None = None) -> tuple[dict, list, SolveResult | None]:
     """Why a task with steady or rest ends failed: the same scenario with free start and end states.
 
     The paper's ends (``free``) let a motion start fast and end slow: over the
-    motion the ground then resists only part of the loads on average (Eq. 6
-    summed over the samples: the mean tangential reaction is the static one
-    plus ``M (v_end - v_start) / T``, v the centre of mass's horizontal
-    velocity), the body's momentum the rest.  A steady or resting task cannot
-    do that.  So when the free-ended problem converges and the steady one does
-    not, the end states are what the body cannot meet with these loads, and
-    the numbers say by how much momentum the free motion carries them.  One
-    direct solve (phases 1 and 2, each at most ``PROBE_MAX_ITERATIONS``
-    iterations, no continuation) from the free problem's own generic guess;
-    not checked between its samples nor validated (a diagnostic, not a plan).
+    motion the ground then resists only part of the loads on average
+    (``momentum_figures``), the body's momentum the rest; a steady task, or
+    one at rest at both ends, cannot do that.  So when the free-ended problem
+    converges by losing momentum and the steady one did not converge, the
+    numbers say how much of the loads the free motion carries on its
+    momentum.  One direct solve (phases 1 and 2, each at most
+    ``PROBE_MAX_ITERATIONS`` iterations, no continuation) from the free
+    problem's own generic guess; not checked between its samples nor
+    validated (a diagnostic, not a plan).  A failure to set it up is recorded
+    (status ``error``), never raised: the verdict it explains stands.
 
     Returns the record (``result.json``'s ``free_ends_probe``: status,
-    iterations, cost, the centre of mass's speed at the start and end [m/s],
-    the mean tangential ground reaction over the motion and the static one
-    [N]), the phase records and the solve's result.
+    iterations, cost and, when it converged, ``momentum_figures``), the phase
+    records and the solve's result (None when it could not be set up).
     """
-    free = replace(scenario, boundary_states=("free", "free"))
-    problem, x0, _ = build_problem(free)
-    result, parts, _ = _direct(problem, x0, backend, min(iterations, PROBE_MAX_ITERATIONS), tolerance, log, offset,
-                               deadline)
-    phases = [dict(p, phase=f"free ends: {p['phase']}") for p in parts]
-    ev = problem.evaluate(result.x)
-    z = problem.zmp_model
-    m = z.mass_values
-    v = ev.kinematics.subset(z.points).vel[:, :len(z.mass_points), 0] @ m / m.sum()    # (n,) centre of mass
-    total = float(ev.durations.sum())
-    mean_ft = float((problem.samples.weight * ev.dt) @ ev.zmp.tangential) / total
-    static_ft, _ = z.static_reaction(problem.body.mass)
-    record = {"boundary_states": ["free", "free"], "status": result.status.value, "converged": result.converged,
-              "iterations": result.iterations, "cost": float(result.cost),
-              "com_speed_start_m_s": float(v[0]), "com_speed_end_m_s": float(v[-1]),
-              "tangential_reaction_mean_N": mean_ft, "tangential_reaction_static_N": float(static_ft)}
-    return record, phases, result
+    record = {"boundary_states": ["free", "free"], "status": "error", "converged": False, "iterations": 0,
+              "cost": None, "com_velocity_start_m_s": None, "com_velocity_end_m_s": None,
+              "tangential_reaction_mean_N": None, "tangential_reaction_static_N": None}
+    try:
+        problem, x0, _ = build_problem(replace(scenario, boundary_states=("free", "free")))
+        result, parts, _ = _direct(problem, x0, backend, min(iterations, PROBE_MAX_ITERATIONS), tolerance, log,
+                                   offset, deadline)
+        figures = momentum_figures(problem, result.x) if result.converged else {}
+    except (ValueError, ArithmeticError) as exc:     # e.g. a degenerate guess: say so, keep the verdict
+        return {**record, "error": f"{type(exc).__name__}: {exc}"}, [], None
+    record.update(status=result.status.value, converged=result.converged, iterations=result.iterations,
+                  cost=float(result.cost), **figures)
+    return record, [dict(p, phase=f"free ends: {p['phase']}") for p in parts], result
 
 
 def _strength_continuation(problem: Problem, kinematic: SolveResult, backend: str, iterations: int,
@@ -414,16 +429,17 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
             result = replace(result, iterations=iterations_all, evaluations=evaluations_all)
     probe = None
     if (not result.converged and result.status.value not in (*STOPPED, "failed")
-            and scenario.boundary_states != ("free", "free") and (statics is None or statics.feasible)
+            and tuple(scenario.boundary_states) != ("free", "free") and (statics is None or statics.feasible)
             and kinematic.converged):          # a kinematic phase that failed: the ends are not what to probe
         probe, steps, free = _free_ends_probe(scenario, backend, iterations, tolerance, log, result.iterations,
                                               deadline)
-        phases += steps
+        phases += steps                        # its solves count as the prediction's work (result.json)
         result = replace(result, iterations=result.iterations + sum(p["iterations"] for p in steps),
                          evaluations=result.evaluations + sum(p["evaluations"] for p in steps))
-        if free.status.value in STOPPED:         # the user's Ctrl-C or the time limit: stop as they say, this best
+        if free is not None and free.status.value == "interrupted":    # the user's Ctrl-C ends it as anywhere
             result = replace(result, status=free.status,
-                             message=f"{result.message}; {free.status.value} during the free-ends probe")
+                             message=f"{result.message}; interrupted during the free-ends probe")
+        # a time limit reached in the probe leaves the verdict it explains (only the probe's record says so)
     scenario, problem, result, strategy = between_samples_gate(scenario, problem, template, result, phases,
                                                                 strategy, backend, iterations, tolerance, log,
                                                                 deadline)

@@ -148,29 +148,43 @@ def _ends_phrase(states) -> str:
 MOMENTUM_SHARE = 0.05
 
 
-def probe_notes(probe: dict, scenario) -> list[str]:
-    """The diagnosis sentence of ``pipeline.predict._free_ends_probe``'s record (empty for None)."""
+def probe_notes(probe: dict | None, scenario) -> list[str]:
+    """The diagnosis sentence of ``pipeline.predict._free_ends_probe``'s record (empty for None).
+
+    Claims what the probe shows and no more: that the free-ended motion loses
+    momentum, how much of the loads the ground resists over it, and that a
+    task pinned at both ends (steady, or at rest at both) cannot do that; a
+    probe that did not converge (one direct solve) shows nothing either way.
+    """
     if probe is None:
         return []
     what = _ends_phrase(scenario.boundary_states)
     head = "with free start and end states (the paper's formulation)"
-    if probe["status"] in ("interrupted", "timeout"):
-        return [f"{head} the same scenario was being solved when the prediction stopped ({probe['status']})"]
+    status = probe["status"]
+    if status == "error":
+        return [f"{head} the same scenario could not be set up ({probe.get('error', 'unknown')})"]
+    if status in ("interrupted", "timeout"):
+        return [f"{head} the same scenario was being solved when the prediction stopped ({status})"]
     if not probe["converged"]:
-        return [f"{head} a direct solve of the same scenario does not converge either ({probe['status']}, "
-                f"{probe['iterations']} iterations): not only the end states asked for stand in the way"]
-    v0, v1 = probe["com_speed_start_m_s"], probe["com_speed_end_m_s"]
+        return [f"{head} one direct solve of the same scenario (no continuation) did not converge either ({status}, "
+                f"{probe['iterations']} iterations): this does not tell whether {what} is the obstacle"]
+    v0, v1 = probe["com_velocity_start_m_s"], probe["com_velocity_end_m_s"]
     mean, static = probe["tangential_reaction_mean_N"], probe["tangential_reaction_static_N"]
     text = (f"{head} the same scenario converges ({probe['iterations']} iterations; not validated), its centre of "
             f"mass moving at {v0:.2f} m/s at the start and {v1:.2f} m/s at the end")
+    pinned = tuple(scenario.boundary_states) in (("steady", "steady"), ("rest", "rest"))
     if abs(static) > 1.0 and (static - mean) / static > MOMENTUM_SHARE:
         text += (f": over it the ground resists on average {mean:.0f} N of the {static:.0f} N the loads and "
-                 f"slope need at rest (Eq. 6), the momentum it loses the rest; {what} loses none and must "
-                 f"resist all {static:.0f} N, which the solves above found no way to do")
+                 f"slope need at rest, the momentum it loses the rest")
+        text += (f"; {what} loses none and must resist all {static:.0f} N, which the solves above found no way "
+                 f"to do" if pinned else f"; {what} fixes its speed at that end, and the solves above found no "
+                 f"motion that does")
+    elif abs(static) > 1.0:
+        text += (f"; it hardly draws on its momentum (the ground resists {mean:.0f} of the {static:.0f} N the loads "
+                 f"and slope need at rest), so momentum does not explain why {what} failed")
     else:
-        text += f": it is {what} that the motion cannot meet"
+        text += f"; with no load or slope to carry, momentum does not explain why {what} failed"
     return [text]
-
 
 def diagnosis(problem, statics=None) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
@@ -285,7 +299,8 @@ def kinematic_failure(prediction) -> list[str]:
 
 def _kinematic_phases(prediction) -> list[dict]:
     """The phase records of the prediction's kinematic phases (the direct one, the continuation's unloaded one)."""
-    return [p for p in prediction.phases if p["phase"].endswith("kinematic")]
+    return [p for p in prediction.phases if p["phase"].endswith("kinematic")
+            and not p["phase"].startswith("free ends:")]
 
 
 def violation_table(by_stage: dict, stage_names: list[str], tolerance: dict, units: dict) -> str:

@@ -148,12 +148,12 @@ def test_a_push_the_continuation_cannot_finish_names_the_joints_at_their_limits(
     probe = doc["free_ends_probe"]
     assert probe["converged"] and [p["phase"] for p in pred.phases][-2:] == ["free ends: kinematic",
                                                                              "free ends: full"]
-    # Eq. 6 summed over the motion: the mean tangential reaction is the static one plus M dv / T
+    # F_t summed over the motion: the mean tangential reaction is the static one plus M dv / T
     mass = scenario.mass
-    momentum = mass * (probe["com_speed_end_m_s"] - probe["com_speed_start_m_s"]) / scenario.total_time
+    momentum = mass * (probe["com_velocity_end_m_s"] - probe["com_velocity_start_m_s"]) / scenario.total_time
     assert probe["tangential_reaction_static_N"] == pytest.approx(600.0)
-    assert probe["tangential_reaction_mean_N"] == pytest.approx(600.0 + momentum, abs=6.0)
-    assert probe["com_speed_start_m_s"] > probe["com_speed_end_m_s"] + 1.0      # it spends momentum
+    assert probe["tangential_reaction_mean_N"] == pytest.approx(600.0 + momentum, abs=1.0)
+    assert probe["com_velocity_start_m_s"] > probe["com_velocity_end_m_s"] + 1.0      # it spends momentum
     assert any(c.startswith("with free start and end states (the paper's formulation) the same scenario "
                             "converges") and "of the 600 N the loads and slope need at rest" in c
                for c in doc["diagnosis"]), doc["diagnosis"]

@@ -12,6 +12,7 @@ from pipeline.body import load_body
 from pipeline.kinematics import Kinematics
 from pipeline.predict import options_for
 from pipeline.scenario import load_scenario
+from pipeline.solve import SolveResult, Status
 from pipeline.statics import load_limit, reach_load_limit, scenario_balance, slope_limit, static_balance
 from pipeline.zmp import AppliedLoad, ZMPModel, gravity_vector
 
@@ -254,48 +255,81 @@ def test_the_binding_limits_name_the_strength_limit_and_its_joints():
 
 def _probe(**changes) -> dict:
     record = {"boundary_states": ["free", "free"], "status": "converged", "converged": True, "iterations": 153,
-              "cost": 4.46, "com_speed_start_m_s": 3.75, "com_speed_end_m_s": -2.36,
+              "cost": 4.46, "com_velocity_start_m_s": 3.75, "com_velocity_end_m_s": -2.36,
               "tangential_reaction_mean_N": 412.0, "tangential_reaction_static_N": 600.0}
     return {**record, **changes}
 
 
-@pytest.mark.parametrize("states, phrase", [(("steady", "steady"), "a steady motion"),
-                                            (("rest", "rest"), "a motion at rest at its start and end"),
-                                            (("free", "rest"), "a motion at rest at its end")])
-def test_the_free_ends_probe_says_what_momentum_carried(states, phrase):
+@pytest.mark.parametrize("states, phrase, pinned", [(("steady", "steady"), "a steady motion", True),
+                                                    (("rest", "rest"), "a motion at rest at its start and end", True),
+                                                    (("free", "rest"), "a motion at rest at its end", False)])
+def test_the_free_ends_probe_says_what_momentum_carried(states, phrase, pinned):
     """A free-ended motion that converged by losing momentum (the 600 N push's, as measured): the sentence
-    gives its speeds and how much of the loads the ground resisted; one that kept its momentum (the ground
-    resisting 98 % of the static reaction) blames the end states alone; none when there was no probe."""
+    gives its speeds and how much of the loads the ground resisted, and says the task must resist all of them
+    only where both ends fix the speed; one that kept its momentum (the ground resisting 98 % of the static
+    reaction) says that momentum does not explain the failure; none when there was no probe."""
     from pipeline.results import probe_notes
 
     scenario = SimpleNamespace(boundary_states=states)
     (text,) = probe_notes(_probe(), scenario)
     assert "converges (153 iterations; not validated)" in text and "at 3.75 m/s at the start and -2.36 m/s" in text
-    assert "resists on average 412 N of the 600 N" in text and phrase in text and "loses none" in text
+    assert "resists on average 412 N of the 600 N" in text and phrase in text
+    assert ("loses none and must resist all 600 N" in text) == pinned
+    assert ("fixes its speed at that end" in text) == (not pinned)
     (kept,) = probe_notes(_probe(tangential_reaction_mean_N=588.0), scenario)
-    assert "resists" not in kept and f": it is {phrase}" in kept and kept.endswith("that the motion cannot meet")
+    assert "resists on average" not in kept and kept.endswith(f"momentum does not explain why {phrase} failed")
+    (walk,) = probe_notes(_probe(tangential_reaction_mean_N=3.0, tangential_reaction_static_N=0.0), scenario)
+    assert walk.endswith(f"with no load or slope to carry, momentum does not explain why {phrase} failed")
     pulled = probe_notes(_probe(tangential_reaction_mean_N=-200.0, tangential_reaction_static_N=-300.0), scenario)
     assert "resists on average -200 N of the -300 N" in pulled[0]          # a pull: the same share, other sign
     assert probe_notes(None, scenario) == []
 
 
-def test_the_free_ends_probe_that_fails_or_stops_says_so():
+def test_the_free_ends_probe_that_fails_or_stops_says_so_and_claims_nothing():
     from pipeline.results import probe_notes
 
     scenario = SimpleNamespace(boundary_states=("steady", "steady"))
     (failed,) = probe_notes(_probe(status="infeasible", converged=False, iterations=412), scenario)
-    assert "does not converge either (infeasible, 412 iterations)" in failed
-    assert "not only the end states asked for" in failed
-    (stopped,) = probe_notes(_probe(status="interrupted", converged=False), scenario)
-    assert stopped.endswith("when the prediction stopped (interrupted)")
+    assert "did not converge either (infeasible, 412 iterations)" in failed
+    assert failed.endswith("this does not tell whether a steady motion is the obstacle")
+    (stopped,) = probe_notes(_probe(status="timeout", converged=False), scenario)
+    assert stopped.endswith("when the prediction stopped (timeout)")
+    (error,) = probe_notes(_probe(status="error", converged=False, error="ValueError: x"), scenario)
+    assert error.endswith("could not be set up (ValueError: x)")
 
 
-def test_the_free_ends_probe_runs_after_a_failed_steady_task_and_a_stop_in_it_stops_the_prediction(monkeypatch):
-    """A solver that fails the steady walk's phase 2 and is interrupted in the probe: the probe comes after the
-    steady solve (its phases 1 and 2 with free ends), and the prediction ends interrupted, as a Ctrl-C anywhere
-    ends it, with the probe's record saying so."""
+@pytest.mark.parametrize("name, slope", [("pickup-250", 0.0), ("push-250", 0.2), ("climb-0.5", 0.5)])
+def test_the_momentum_figures_balance_f_t_over_the_motion(name, slope):
+    """On a free-ended motion that speeds up (no solve: the generic guess with the pelvis's control points
+    pushed forward by up to 1 m, quadratically): a box carried in both hands, a push on a slope, a climb.  The
+    time-mean tangential reaction is the static one plus M (v_end - v_start) / T, M the body's and the box's
+    mass, to the quadrature's error (0.1-0.3 N measured; the momentum term 60-120 N)."""
+    from pipeline.predict import build_problem, momentum_figures
+
+    sc = replace(load_scenario(name), boundary_states=("free", "free"))
+    sc = replace(sc, slope=slope) if slope else sc
+    problem, x0, _ = build_problem(sc)
+    lay = problem.layout
+    ctrl, durations = lay.split(x0)
+    ctrl = ctrl.copy()
+    ctrl[:, problem.body.coordinate_index("pelvis_x")] += np.linspace(0.0, 1.0, len(ctrl)) ** 2
+    f = momentum_figures(problem, lay.join(ctrl, durations))
+    mass = problem.body.mass + problem.zmp_model.object_mass
+    momentum = mass * (f["com_velocity_end_m_s"] - f["com_velocity_start_m_s"]) / float(durations.sum())
+    assert abs(momentum) > 10.0                                    # the identity is not 0 = 0
+    assert f["tangential_reaction_mean_N"] == pytest.approx(f["tangential_reaction_static_N"] + momentum, abs=1.0)
+    expected = -mass * float(problem.zmp_model.gravity[0]) - sum(ld.force[0] for ld in sc.loads if ld.force)
+    assert f["tangential_reaction_static_N"] == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("stop, final", [(Status.INTERRUPTED, "interrupted"), (Status.TIMEOUT, "infeasible"),
+                                         (Status.INFEASIBLE, "infeasible")])
+def test_the_free_ends_probe_runs_after_a_failed_steady_task_and_only_a_ctrl_c_in_it_stops_the_prediction(
+        monkeypatch, stop, final):
+    """A solver that fails the steady walk's phase 2 and ends the probe's with ``stop``: the probe comes after
+    the steady solve (its phases 1 and 2 with free ends); a Ctrl-C in it ends the prediction interrupted, as
+    anywhere; the time limit reached there leaves the verdict it was to explain (only its record says so)."""
     import pipeline.predict as predict_module
-    from pipeline.solve import SolveResult, Status
 
     calls = []
 
@@ -303,14 +337,39 @@ def test_the_free_ends_probe_runs_after_a_failed_steady_task_and_a_stop_in_it_st
         free = problem.scenario.boundary_states == ("free", "free")
         kinematic = problem.options.stability_weight == 0.0
         calls.append((free, kinematic))
-        status = Status.CONVERGED if kinematic else (Status.INTERRUPTED if free else Status.INFEASIBLE)
+        status = Status.CONVERGED if kinematic else (stop if free else Status.INFEASIBLE)
         return SolveResult(np.asarray(x, float), status, 1.0, {}, 10, 10, 0.0)
 
     monkeypatch.setattr(predict_module, "solve", fake)
     pred = predict_module.predict(load_scenario("walk"))
     assert calls == [(False, True), (False, False), (True, True), (True, False)]
-    assert pred.result.status.value == "interrupted" and "during the free-ends probe" in pred.result.message
-    assert pred.probe["status"] == "interrupted" and pred.result.iterations == 40
+    assert pred.result.status.value == final and pred.result.iterations == 40
+    assert ("interrupted during the free-ends probe" in pred.result.message) == (final == "interrupted")
+    assert pred.probe["status"] == stop.value and pred.probe["com_velocity_start_m_s"] is None   # not converged
+
+
+@pytest.mark.parametrize("case", ["kinematic phase failed", "free ends asked"])
+def test_no_probe_where_it_cannot_tell_anything(monkeypatch, case):
+    """Controls: a kinematic phase that did not converge (the ends are not what failed), a scenario that has
+    free ends already."""
+    import pipeline.predict as predict_module
+
+    calls = []
+
+    def fake(problem, x, **kw):
+        kinematic = problem.options.stability_weight == 0.0
+        calls.append(problem.scenario.boundary_states)
+        ok = kinematic and case != "kinematic phase failed"
+        return SolveResult(np.asarray(x, float), Status.CONVERGED if ok else Status.ITERATION_LIMIT, 1.0, {}, 10,
+                           10, 0.0)
+
+    monkeypatch.setattr(predict_module, "solve", fake)
+    sc = load_scenario("walk")
+    if case == "free ends asked":
+        sc = replace(sc, boundary_states=("free", "free"))
+    pred = predict_module.predict(sc)
+    assert pred.probe is None and not pred.result.converged
+    assert all(states == sc.boundary_states for states in calls)
 
 
 def test_a_task_that_converges_is_not_probed():
