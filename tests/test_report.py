@@ -250,3 +250,31 @@ def _parsed(text: str) -> _Page:
     page = _Page()
     page.feed(text)
     return page
+
+
+def test_report_html_lists_a_failed_solves_causes_and_limits(tmp_path, capsys):
+    """A run that did not converge: the page lists its diagnosis and binding limits (escaped), as ``optimize``
+    printed them; a converged run's page has neither; a diagnosis that is not a list of sentences is refused
+    with the file and the field."""
+    import json
+
+    from pipeline.cli import main
+    from validate.report.html import write_html
+
+    result = {"status": "infeasible", "converged": False, "diagnosis": ["the ZMP <leaves> the foot", "second"],
+              "binding": ["SS stages 5 last the shortest"], "scenario": {"name": "x"}}
+    text = write_html(tmp_path, result, None, []).read_text()
+    assert "<h3>Likely causes</h3><ul><li>the ZMP &lt;leaves&gt; the foot</li><li>second</li></ul>" in text
+    assert "<h3>At a limit</h3><ul><li>SS stages 5 last the shortest</li></ul>" in text
+    done = write_html(tmp_path, {**result, "converged": True, "status": "converged"}, None, []).read_text()
+    assert "Likely causes" not in done and "At a limit" not in done
+
+    write_run(optimized("push-250"), tmp_path / "run")
+    path = tmp_path / "run" / "result.json"
+    doc = json.loads(path.read_text())
+    doc["diagnosis"] = "not a list"
+    path.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["report", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "result.json: diagnosis: expected a list of sentences" in err and len(err.splitlines()) == 1, err

@@ -215,6 +215,15 @@ def _read_validation(path: Path) -> dict:
     return doc
 
 
+def _sentences(result: dict, path: Path) -> None:
+    """result.json's ``diagnosis`` and ``binding`` (a failed solve's reasons, shown on the page) checked: each
+    absent, or a list of text; anything else is an InputError naming the field."""
+    for key in ("diagnosis", "binding"):
+        value = result.get(key)
+        if value is not None and not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+            raise InputError(str(path), key, f"expected a list of sentences, got {describe(value)}")
+
+
 def write_report(motion, frames: str = "spread") -> list[Path]:
     """Draw the figures of a motion's directory (the replay's CoP when ``replay.npz`` exists, realism.png when
     result.json has the realism figures) and report.html with all of them (``validate.report.html``).
@@ -243,6 +252,7 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
     series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
     figures = _realism_figures(motion.result.get("realism"), d / "result.json")
+    _sentences(motion.result, d / "result.json")
     if figures:
         written.append(d / "realism.png")
         realism_figure(motion, figures, written[-1])

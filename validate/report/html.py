@@ -1,8 +1,9 @@
 """``report.html`` (issue 15, part 4): one self-contained page summarizing a run directory.
 
-The scenario, the solve (status, iterations, time, cost terms, constraint
-violations against their tolerances, stage durations, step lengths, peak
-torques, carried objects), the MuJoCo checks as a table (value, threshold,
+The scenario, the solve (status, iterations, time, cost terms, for a solve
+that did not converge its likely causes and the limits it pressed against,
+constraint violations against their tolerances, stage durations, step
+lengths, peak torques, carried objects), the MuJoCo checks as a table (value, threshold,
 pass/fail) when ``validation.json`` exists, the realism figures against their
 normative ranges, and every figure of the directory embedded as a
 ``data:image/png;base64`` URI: the page needs no other file and no network.
@@ -86,6 +87,11 @@ def _solve_section(result: dict) -> str:
             ["wall time", f"{_num(result.get('wall_time_s'), 3)} s"], ["cost", _num(result.get("cost"), 6)]]
     rows += [[f"cost term {k}", _num(v, 5)] for k, v in (result.get("cost_terms") or {}).items()]
     out = "<h2>Solve</h2>" + _table(["", ""], [[_td(escape(str(k))), _td(escape(str(v)))] for k, v in rows])
+    if not result.get("converged"):          # what ``optimize`` printed: the likely causes, the limits pressed
+        for title, key in (("Likely causes", "diagnosis"), ("At a limit", "binding")):
+            items = result.get(key) or []
+            if items:
+                out += f"<h3>{title}</h3><ul>" + "".join(f"<li>{escape(v)}</li>" for v in items) + "</ul>"
     tol, units = result.get("tolerances") or {}, result.get("units") or {}
     vrows = []
     for name, value in (result.get("violations") or {}).items():
