@@ -16,6 +16,7 @@ from pipeline.refine import between_samples_gate
 from pipeline.scenario import Scenario
 from pipeline.solve import IterationRecord, SolveResult, deferred_sigint, phase_record, shifted_log, solve
 from pipeline.statics import StaticBalance, scenario_balance
+from pipeline.zmp import momentum_balance
 
 
 class IncompatibleStart(ValueError):
@@ -210,23 +211,11 @@ def _continuation(scenario: Scenario, problem: Problem, backend: str, iterations
 
 
 def momentum_figures(problem: Problem, x: np.ndarray) -> dict:
-    """The motion's momentum balance along the ground, for ``_free_ends_probe``.
-
-    F_t (``pipeline.zmp``, its tangential line) summed over the motion with
-    the trapezoid weights of the samples: the time-mean tangential ground
-    reaction is the static one (loads, slope) plus ``M (v_end - v_start) / T``,
-    M the body's mass and any carried object's, v its centre of mass's
-    velocity along the ground.  Returns that velocity at the start and end
-    [m/s] and the mean and static tangential reactions [N].
-    """
+    """``pipeline.zmp.momentum_balance`` of the motion ``x`` at its samples (trapezoid weights per stage)."""
     ev = problem.evaluate(x)
     z = problem.zmp_model
-    m = z.mass_values                                          # the body's point masses and the held objects
-    v = ev.kinematics.subset(z.points).vel[:, :len(z.mass_points), 0] @ m / m.sum()
-    mean_ft = float((problem.samples.weight * ev.dt) @ ev.zmp.tangential) / float(ev.durations.sum())
-    static_ft, _ = z.static_reaction(problem.body.mass)
-    return {"com_velocity_start_m_s": float(v[0]), "com_velocity_end_m_s": float(v[-1]),
-            "tangential_reaction_mean_N": mean_ft, "tangential_reaction_static_N": float(static_ft)}
+    return momentum_balance(z, ev.kinematics.subset(z.points), ev.zmp, problem.samples.weight * ev.dt,
+                            problem.body.mass)
 
 
 def _free_ends_probe(scenario: Scenario, backend: str, iterations: int, tolerance: float, log, offset: int,
@@ -235,7 +224,7 @@ def _free_ends_probe(scenario: Scenario, backend: str, iterations: int, toleranc
 
     The paper's ends (``free``) let a motion start fast and end slow: over the
     motion the ground then resists only part of the loads on average
-    (``momentum_figures``), the body's momentum the rest; a steady task, or
+    (``pipeline.zmp.momentum_balance``), the body's momentum the rest; a steady task, or
     one at rest at both ends, cannot do that.  So when the free-ended problem
     converges by losing momentum and the steady one did not converge, the
     numbers say how much of the loads the free motion carries on its

@@ -171,6 +171,38 @@ class ZMPModel:
         return ZMPData(zmp, normal, tangential, dx, dnormal, dtangential)
 
 
+def momentum_balance(model: ZMPModel, data: KinematicsData, reaction: ZMPData, weight_dt: np.ndarray,
+                     body_mass: float) -> dict:
+    """F_t (the tangential line above) over a whole motion: the momentum balance along the ground.
+
+    Integrated over the motion (quadrature weights ``weight_dt`` (n,) [s], summing to the duration T), the
+    mass-weighted accelerations give ``M (v_end - v_start)``, so the time-mean tangential reaction is the
+    static one (``static_reaction``: gravity along the slope and the loads) plus ``M (v_end - v_start) / T``,
+    M the body's and every carried object's mass, v their centre of mass's velocity along the ground.
+
+    Parameters
+    ----------
+    data : KinematicsData
+        Kinematics of ``model.points`` at the motion's samples, the first at t = 0 and the last at T.
+    reaction : ZMPData
+        ``model.from_kinematics(data)``.
+    weight_dt : ndarray, shape (n,)
+    body_mass : float
+        [kg], without the carried objects.
+
+    Returns
+    -------
+    dict
+        ``com_velocity_start_m_s``, ``com_velocity_end_m_s`` [m/s]; ``tangential_reaction_mean_N`` and
+        ``tangential_reaction_static_N`` [N].
+    """
+    m = model.mass_values                                   # the body's point masses, then the held objects
+    v = data.vel[:, :len(model.mass_points), 0] @ m / m.sum()
+    static_ft, _ = model.static_reaction(body_mass)
+    return {"com_velocity_start_m_s": float(v[0]), "com_velocity_end_m_s": float(v[-1]),
+            "tangential_reaction_mean_N": float(weight_dt @ reaction.tangential) / float(weight_dt.sum()),
+            "tangential_reaction_static_N": float(static_ft)}
+
 def carried_objects(loads) -> dict[str, list[AppliedLoad]]:
     """The carried objects among ``loads``: each object's name -> its shares (one per holding point), in order."""
     objects: dict[str, list[AppliedLoad]] = {}
