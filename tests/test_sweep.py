@@ -375,3 +375,7 @@ def test_a_row_carries_each_object_s_inertial_force():
     row = summary_row(summary, load_scenario("pickup-250"))
     assert row["object.box.mass_kg"] == 25.5 and row["object.box.inertial_force_peak_N"] == 224.0
     assert row["object.box.inertial_force_rms_N"] == 90.0 and row["object.box.zmp_shift_peak_m"] == 0.1
+    assert row["free_ends_probe"] is None                        # not probed: an empty cell
+    failed = {**summary, "status": "infeasible", "converged": False,
+              "free_ends_probe": {"status": "converged", "converged": True}}
+    assert summary_row(failed, load_scenario("pickup-250"))["free_ends_probe"] == "converged"

@@ -74,6 +74,8 @@ def summary_row(summary: dict, scenario) -> dict:
     row["normal_force_min_N"] = None if bw is None else bw * scenario.mass * STANDARD_GRAVITY
     row["friction_used"] = between.get("friction_ratio_max")
     row["ground_friction"] = scenario.friction
+    probe = summary.get("free_ends_probe")          # a failed steady or rest task solved with free ends
+    row["free_ends_probe"] = None if probe is None else probe["status"]
     for obj in summary.get("objects", []):          # carried objects (pipeline.zmp.object_effects)
         for key in OBJECT_FIGURES:
             row[f"object.{obj['name']}.{key}"] = obj[key]
