@@ -70,7 +70,7 @@ def test_effort_lowers_the_walks_torques_and_frees_its_knees():
 
 
 #: Built-ins whose peak hip, knee or ankle torque the cost alone does not keep within 3 N m/kg, and why.
-OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.0/2.8/4.3 N m/kg, 1.6-1.8 body weights on the trailing toe at "
+OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.0/2.8/4.3 N m/kg, 1.6-1.8 body weights on the trailing toe in "
                              "the first half of each double support; strength_limit: 1.0 finds one within 3.0 (README)"}
 
 
