@@ -228,27 +228,41 @@ def _free_ends_probe(scenario: Scenario, backend: str, iterations: int, toleranc
     one at rest at both ends, cannot do that.  So when the free-ended problem
     converges by losing momentum and the steady one did not converge, the
     numbers say how much of the loads the free motion carries on its
-    momentum.  One direct solve (phases 1 and 2, each at most
-    ``PROBE_MAX_ITERATIONS`` iterations, no continuation) from the free
-    problem's own generic guess; not checked between its samples nor
-    validated (a diagnostic, not a plan).  A failure to set it up is recorded
-    (status ``error``), never raised: the verdict it explains stands.
+    momentum.  The free problem is solved as ``_predict`` solves one: directly
+    (phases 1 and 2, each at most ``PROBE_MAX_ITERATIONS`` iterations) from
+    its own generic guess, and, when that does not converge and the scenario
+    has loads or a slope, by the load continuation (``_continuation``, its
+    own iteration budget); not checked between its samples nor validated (a
+    diagnostic, not a plan).  A failure to set it up is recorded (status
+    ``error``), never raised: the verdict it explains stands.
 
     Returns the record (``result.json``'s ``free_ends_probe``: status,
-    iterations, cost and, when it converged, ``momentum_figures``), the phase
-    records and the solve's result (None when it could not be set up).
+    strategy, iterations, cost and, when it converged,
+    ``momentum_figures``), the phase records and the last solve's result
+    (None when it could not be set up).
     """
-    record = {"boundary_states": ["free", "free"], "status": "error", "converged": False, "iterations": 0,
-              "cost": None, "com_velocity_start_m_s": None, "com_velocity_end_m_s": None,
+    record = {"boundary_states": ["free", "free"], "status": "error", "converged": False, "strategy": None,
+              "iterations": 0, "cost": None, "com_velocity_start_m_s": None, "com_velocity_end_m_s": None,
               "tangential_reaction_mean_N": None, "tangential_reaction_static_N": None}
     try:
-        problem, x0, _ = build_problem(replace(scenario, boundary_states=("free", "free")))
-        result, parts, _ = _direct(problem, x0, backend, min(iterations, PROBE_MAX_ITERATIONS), tolerance, log,
-                                   offset, deadline)
+        free = replace(scenario, boundary_states=("free", "free"))
+        problem, x0, _ = build_problem(free)
+        cap = min(iterations, PROBE_MAX_ITERATIONS)
+        result, parts, _ = _direct(problem, x0, backend, cap, tolerance, log, offset, deadline)
+        strategy, count = "direct", result.iterations
+        if (not result.converged and result.status.value not in (*STOPPED, "failed")
+                and (free.loads or free.slope != 0.0)):
+            cont, steps, solved, _ = _continuation(free, problem, backend, cap, tolerance, log, offset + count,
+                                                   deadline)
+            parts, count = parts + steps, count + sum(p["iterations"] for p in steps)
+            strategy = ("by the load continuation" if solved == 1.0 else
+                        f"directly nor by the load continuation, which solved {solved:.3g} of the loads and slope")
+            if (cont.converged and solved == 1.0) or cont.status.value in STOPPED:
+                result = cont
         figures = momentum_figures(problem, result.x) if result.converged else {}
     except (ValueError, ArithmeticError) as exc:     # e.g. a degenerate guess: say so, keep the verdict
         return {**record, "error": f"{type(exc).__name__}: {exc}"}, [], None
-    record.update(status=result.status.value, converged=result.converged, iterations=result.iterations,
+    record.update(status=result.status.value, converged=result.converged, strategy=strategy, iterations=count,
                   cost=float(result.cost), **figures)
     return record, [dict(p, phase=f"free ends: {p['phase']}") for p in parts], result
 
@@ -419,7 +433,7 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
     probe = None
     if (not result.converged and result.status.value not in (*STOPPED, "failed")
             and tuple(scenario.boundary_states) != ("free", "free") and (statics is None or statics.feasible)
-            and kinematic.converged):          # a kinematic phase that failed: the ends are not what to probe
+            and (kinematic.converged or partial is not None)):    # the kinematics are sound (else not the ends)
         probe, steps, free = _free_ends_probe(scenario, backend, iterations, tolerance, log, result.iterations,
                                               deadline)
         phases += steps                        # its solves count as the prediction's work (result.json)

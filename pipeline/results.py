@@ -166,12 +166,14 @@ def probe_notes(probe: dict | None, scenario) -> list[str]:
     if status in ("interrupted", "timeout"):
         return [f"{head} the same scenario was being solved when the prediction stopped ({status})"]
     if not probe["converged"]:
-        return [f"{head} one direct solve of the same scenario (no continuation) did not converge either ({status}, "
+        how = "directly" if probe.get("strategy") in (None, "direct") else probe["strategy"]
+        return [f"{head} the same scenario does not converge either, {how} ({status} after "
                 f"{probe['iterations']} iterations): this does not tell whether {what} is the obstacle"]
     v0, v1 = probe["com_velocity_start_m_s"], probe["com_velocity_end_m_s"]
     mean, static = probe["tangential_reaction_mean_N"], probe["tangential_reaction_static_N"]
-    text = (f"{head} the same scenario converges ({probe['iterations']} iterations; not validated), its centre of "
-            f"mass moving at {v0:.2f} m/s at the start and {v1:.2f} m/s at the end")
+    how = "" if probe.get("strategy") in (None, "direct") else f", {probe['strategy']}"      # by the continuation
+    text = (f"{head} the same scenario converges ({probe['iterations']} iterations{how}; not validated), its "
+            f"centre of mass moving at {v0:.2f} m/s at the start and {v1:.2f} m/s at the end")
     pinned = tuple(scenario.boundary_states) in (("steady", "steady"), ("rest", "rest"))
     if abs(static) > 1.0 and (static - mean) / static > MOMENTUM_SHARE:
         text += (f": over it the ground resists on average {mean:.0f} N of the {static:.0f} N the loads and "

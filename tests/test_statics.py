@@ -290,8 +290,13 @@ def test_the_free_ends_probe_that_fails_or_stops_says_so_and_claims_nothing():
 
     scenario = SimpleNamespace(boundary_states=("steady", "steady"))
     (failed,) = probe_notes(_probe(status="infeasible", converged=False, iterations=412), scenario)
-    assert "did not converge either (infeasible, 412 iterations)" in failed
+    assert "does not converge either, directly (infeasible after 412 iterations)" in failed
     assert failed.endswith("this does not tell whether a steady motion is the obstacle")
+    how = "directly nor by the load continuation, which solved 0.75 of the loads and slope"
+    (both,) = probe_notes(_probe(status="infeasible", converged=False, iterations=900, strategy=how), scenario)
+    assert f"does not converge either, {how} (infeasible after 900 iterations)" in both
+    (late,) = probe_notes(_probe(strategy="by the load continuation", iterations=700), scenario)
+    assert "converges (700 iterations, by the load continuation; not validated)" in late
     (stopped,) = probe_notes(_probe(status="timeout", converged=False), scenario)
     assert stopped.endswith("when the prediction stopped (timeout)")
     (error,) = probe_notes(_probe(status="error", converged=False, error="ValueError: x"), scenario)
@@ -378,3 +383,23 @@ def test_a_task_that_converges_is_not_probed():
     pred = optimized("walk")
     assert pred.result.converged and pred.probe is None
     assert not any(p["phase"].startswith("free ends") for p in pred.phases)
+
+
+def test_the_free_ends_probe_of_a_loaded_task_goes_on_by_the_load_continuation(monkeypatch):
+    """A push whose every phase 2 fails: the probe solves it with free ends directly, then by the load
+    continuation (from the unloaded free problem), and its record says how far that got."""
+    import pipeline.predict as predict_module
+
+    def fake(problem, x, **kw):
+        kinematic = problem.options.stability_weight == 0.0
+        return SolveResult(np.asarray(x, float), Status.CONVERGED if kinematic else Status.INFEASIBLE, 1.0, {},
+                           10, 10, 0.0)
+
+    monkeypatch.setattr(predict_module, "solve", fake)
+    monkeypatch.setattr(predict_module, "static_check", lambda scenario, problem: None)   # statics say nothing
+    pred = predict_module.predict(load_scenario("push-250"))
+    names = [p["phase"] for p in pred.phases]
+    assert names[-4:] == ["free ends: kinematic", "free ends: full", "free ends: continuation 0: kinematic",
+                          "free ends: continuation 0: full"], names
+    assert pred.probe["strategy"] == "directly nor by the load continuation, which solved 0 of the loads and slope"
+    assert pred.result.status.value == "infeasible" and pred.probe["status"] == "infeasible"
