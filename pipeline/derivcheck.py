@@ -63,3 +63,23 @@ def check_jacobian(name: str, fun: Callable, jac: Callable, x: np.ndarray, rtol:
     abs_err = float(diff.flat[k]) if diff.size else 0.0
     rel = abs_err / max(float(np.abs(fd).max()) if fd.size else 0.0, floor)
     return JacobianCheck(name, rel, abs_err, divmod(k, fd.shape[1]) if diff.size else (0, 0), rel <= rtol)
+
+
+def check_gradients(problem, x: np.ndarray, columns: int = 40, seed: int = 0,
+                    rtol: float = 1e-5) -> list[JacobianCheck]:
+    """Finite-difference check of a ``pipeline.formulation.Problem``'s cost gradient and every constraint
+    Jacobian at x (``predict(gradient_check=True)``, ``--check-gradients``).
+
+    Checks ``columns`` random columns (always including every stage end time).
+    """
+    lay = problem.layout
+    rng = np.random.default_rng(seed)
+    picked = rng.choice(lay.n_ctrl_vars, size=min(columns, lay.n_ctrl_vars), replace=False)
+    cols = np.sort(np.concatenate([picked, np.arange(lay.n_ctrl_vars, lay.n)]))
+    checks = [check_jacobian("cost", lambda z: problem.cost(z)[0], lambda z: problem.cost(z)[1][None, :],
+                             x, rtol=rtol, columns=cols)]
+    for term in problem.constraints:
+        checks.append(check_jacobian(term.name, lambda z, t=term: t.evaluate(problem.evaluate(z)).value,
+                                     lambda z, t=term: t.evaluate(problem.evaluate(z)).jac, x, rtol=rtol,
+                                     columns=cols))
+    return checks

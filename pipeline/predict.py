@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from pipeline.derivcheck import JacobianCheck, check_jacobian
+from pipeline.derivcheck import check_gradients
 from pipeline.formulation import Options, Problem, options_from
 from pipeline.initial_guess import Template, initial_guess, reference_poses
 from pipeline.ipopt_backend import KINEMATIC_MAX_GRADIENT
@@ -60,25 +60,6 @@ def build_problem(scenario: Scenario) -> tuple[Problem, np.ndarray, Template]:
     x0, template = initial_guess(scenario, body, bare.layout, lo, hi)
     problem = Problem(scenario, body, options, reference=reference_poses(template, bare.samples))
     return problem, x0, template
-
-
-def check_gradients(problem: Problem, x: np.ndarray, columns: int = 40, seed: int = 0,
-                    rtol: float = 1e-5) -> list[JacobianCheck]:
-    """Finite-difference check of the cost gradient and every constraint Jacobian at x.
-
-    Checks ``columns`` random columns (always including every stage end time).
-    """
-    lay = problem.layout
-    rng = np.random.default_rng(seed)
-    picked = rng.choice(lay.n_ctrl_vars, size=min(columns, lay.n_ctrl_vars), replace=False)
-    cols = np.sort(np.concatenate([picked, np.arange(lay.n_ctrl_vars, lay.n)]))
-    checks = [check_jacobian("cost", lambda z: problem.cost(z)[0], lambda z: problem.cost(z)[1][None, :],
-                             x, rtol=rtol, columns=cols)]
-    for term in problem.constraints:
-        checks.append(check_jacobian(term.name, lambda z, t=term: t.evaluate(problem.evaluate(z)).value,
-                                     lambda z, t=term: t.evaluate(problem.evaluate(z)).jac, x, rtol=rtol,
-                                     columns=cols))
-    return checks
 
 
 KINEMATIC_FAMILIES = ("stance_height", "no_slip")
