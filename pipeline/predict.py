@@ -315,10 +315,11 @@ def _predict(scenario: Scenario, backend: str | None, max_iterations: int | None
     again with the loads and slope scaled up from zero, and its answer is
     taken when it reaches the whole load.  When none of that converges for a
     task with steady or rest ends whose statics allow the loads and whose
-    phase 1 converged, ``_free_ends_probe`` solves it with free ends, for the
+    kinematics are sound (phase 1 converged, or the continuation solved part
+    of the loads), ``_free_ends_probe`` solves it with free ends, for the
     diagnosis (``Prediction.probe``: are the end states what the body cannot
-    meet?).  ``max_iterations`` applies to each solve; the continuation takes at most ``CONTINUATION_MAX_STEPS``
-    steps, so the verdict does not depend on the machine's speed.
+    meet?).  ``max_iterations`` applies to each solve; the continuation takes
+    at most ``CONTINUATION_MAX_STEPS`` steps, so the verdict does not depend on the machine's speed.
 
     ``perturbation = (relative, seed)`` multiplies the initial guess by
     ``1 + relative * N(0, 1)`` noise (tests of robustness to rounding).

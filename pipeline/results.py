@@ -154,7 +154,8 @@ def probe_notes(probe: dict | None, scenario) -> list[str]:
     Claims what the probe shows and no more: that the free-ended motion loses
     momentum, how much of the loads the ground resists over it, and that a
     task pinned at both ends (steady, or at rest at both) cannot do that; a
-    probe that did not converge (one direct solve) shows nothing either way.
+    probe that did not converge (directly, nor by the load continuation for a
+    loaded task) shows nothing either way.
     """
     if probe is None:
         return []
@@ -187,6 +188,7 @@ def probe_notes(probe: dict | None, scenario) -> list[str]:
     else:
         text += f"; with no load or slope to carry, momentum does not explain why {what} failed"
     return [text]
+
 
 def diagnosis(problem, statics=None) -> list[str]:
     """Likely causes of an infeasible scenario that follow from its data alone (empty when none is seen).
@@ -351,7 +353,7 @@ def write_results(prediction, out_dir) -> dict:
     if not res.converged and prediction.partial is not None:
         causes += partial_limits(problem, *prediction.partial)
     if not res.converged:
-        causes += probe_notes(getattr(prediction, "probe", None), problem.scenario)
+        causes += probe_notes(prediction.probe, problem.scenario)
     summary = {
         "status": res.status.value,
         "converged": res.converged,
@@ -381,7 +383,7 @@ def write_results(prediction, out_dir) -> dict:
         "between_samples": between_samples(problem, ev),
         "diagnosis": causes,
         "statics": None if prediction.statics is None else prediction.statics.as_dict(),
-        "free_ends_probe": getattr(prediction, "probe", None),
+        "free_ends_probe": prediction.probe,
         "realism": realism(Motion.of_solution(problem, res.x), problem.kin, problem.zmp_model),
         "binding": [] if res.converged or diagnosed else binding_limits(problem, res.x),
         "template": {"step_m": prediction.template.step, "lean_rad": prediction.template.lean},

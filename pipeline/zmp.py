@@ -203,6 +203,7 @@ def momentum_balance(model: ZMPModel, data: KinematicsData, reaction: ZMPData, w
             "tangential_reaction_mean_N": float(weight_dt @ reaction.tangential) / float(weight_dt.sum()),
             "tangential_reaction_static_N": float(static_ft)}
 
+
 def carried_objects(loads) -> dict[str, list[AppliedLoad]]:
     """The carried objects among ``loads``: each object's name -> its shares (one per holding point), in order."""
     objects: dict[str, list[AppliedLoad]] = {}
