@@ -238,6 +238,8 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
     body, sc = motion.body, motion.scenario
     validation = _read_validation(d / "validation.json") if (d / "validation.json").is_file() else None
     replay = _read_replay(d / "replay.npz") if (d / "replay.npz").is_file() else None
+    figures = _realism_figures(motion.result.get("realism"), d / "result.json")    # every input checked before
+    _sentences(motion.result, d / "result.json")                                    # anything is drawn
     written = [d / "frames.png", d / "zmp.png", d / "joints.png", d / "torques.png"]
     frames_figure(motion, written[0], frames)
     zmp_figure(motion, written[1], validation, replay)
@@ -251,8 +253,6 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
                         trailing, leading).actuated(body)
     series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
                   f"{sc.name}: joint torques (inverse dynamics)", written[3])
-    figures = _realism_figures(motion.result.get("realism"), d / "result.json")
-    _sentences(motion.result, d / "result.json")
     if figures:
         written.append(d / "realism.png")
         realism_figure(motion, figures, written[-1])
