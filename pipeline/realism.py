@@ -21,6 +21,10 @@ them, so that everyone computes the same ones:
   standing stages);
 - torques per kg: the largest |tau| of each joint kind over the motion (both
   sides) divided by body mass;
+- arm swing: each shoulder's and elbow's range over the motion (the larger
+  side's), and the arm-leg phase: the correlation of a side's shoulder
+  flexion with its hip flexion (people swing each arm against the leg of
+  its side: near -1), the less opposed side's;
 - steadiness: pelvis x velocity at the start and at the end, and its peak
   against the mean speed; the mean and the peak (and ``speed_mean``) over
   the walking time, as cadence.
@@ -70,6 +74,12 @@ REFERENCE = {
                                             "the legs (issue 12: at most 25 deg)"),
     "hip_flexion_margin": ("deg", (10.0, 360.0), "hip flexion at least 10 deg from its limit (issue 12)"),
     "pelvis_vertical_excursion": ("cm", (4.0, 5.0), "Saunders, Inman & Eberhart 1953; Winter 1991"),
+    "shoulder_range": ("deg", (25.0, 40.0), f"{PERRY}: each arm flexes and extends through about 30 deg; "
+                                            "Collins, Adamczyk & Kuo 2009 (Proc R Soc B 276:3679)"),
+    "elbow_range": ("deg", (20.0, 30.0), "Kang et al. 2023 (Clin Shoulder Elb 26:126): 29.7 +- 10.2 deg; "
+                                         "Elftman 1939"),
+    "arm_leg_phase": ("1", (-1.0, -0.5), "Elftman 1939; Collins et al. 2009: each arm swings against the leg "
+                                         "of its side (the correlation of shoulder and hip flexion; -1 opposite)"),
 }
 #: The joint kinds whose peak torques are reported (both sides), and walking norms [N m/kg].
 TORQUE_JOINTS = ("hip", "knee", "ankle", "shoulder", "elbow")
@@ -172,6 +182,7 @@ def realism(motion, kin, zmp_model) -> dict:
     margin = min(float(np.min(body.upper[ix(f"{s}_hip")] - q[:, ix(f"{s}_hip")])) for s in "rl")
     out["hip_flexion_margin"] = _figure("hip_flexion_margin", deg(margin))
     out["pelvis_vertical_excursion"] = _figure("pelvis_vertical_excursion", 100.0 * np.ptp(q[:, ix("pelvis_y")]))
+    out.update(_arm_swing(q, ix))
 
     trailing, leading = support_points(sts, stage_of, body.foot_points)
     tau = joint_torques(kin, zmp_model, q, qd, qdd, trailing, leading).actuated(body)
@@ -192,6 +203,25 @@ def realism(motion, kin, zmp_model) -> dict:
         out[f"peak_torque_{joint}"]["strength_fraction"] = (
             float(max(np.max(np.abs(tau[:, i])) / (body.mass * st) for i, st in zip(cols, strength, strict=True)))
             if known else None)
+    return out
+
+
+def _arm_swing(q: np.ndarray, ix) -> dict:
+    """The arms' figures over the motion: the larger side's shoulder and elbow ranges [deg], and the arm-leg
+    phase, the correlation of each side's shoulder flexion with its hip flexion (-1: the arm swings exactly
+    against the leg of its side, as people's do), the larger (the less opposed) of the two sides; NaN where an
+    arm or a leg does not move (no phase to read).  For a carried object or a push the arms follow the task
+    and a band is information, as for the other walking norms."""
+    deg = np.degrees
+    out = {f"{joint}_range": _figure(f"{joint}_range", max(float(np.ptp(deg(q[:, ix(f"{s}_{joint}")])))
+                                                          for s in "rl"))
+           for joint in ("shoulder", "elbow")}
+    phase = []
+    for s in "rl":
+        arm, leg = q[:, ix(f"{s}_shoulder")], q[:, ix(f"{s}_hip")]
+        moves = np.ptp(arm) > 1e-6 and np.ptp(leg) > 1e-6
+        phase.append(float(np.corrcoef(arm, leg)[0, 1]) if moves else np.nan)
+    out["arm_leg_phase"] = _figure("arm_leg_phase", max(phase) if not np.isnan(phase).any() else np.nan)
     return out
 
 

@@ -200,3 +200,40 @@ def test_the_ankle_push_off_is_read_at_each_toe_off():
     assert r["ankle_pushoff"]["outside"] is True
     assert abs(min(stance) - min(pushoff)) > 1.0 and abs(min(at_end) - min(pushoff)) > 1.0
     assert int(np.argmin(pushoff)) != 0              # the weakest is not the first step's: a min, not the first
+
+
+def test_arm_swing_figures_of_constructed_arms():
+    """Each arm swings against the leg of its side: shoulder ``-0.25 sin(w t)`` against hip ``0.3 sin(w t)``
+    (r; the left side in anti-phase), the elbow ``0.3 + 0.2 sin(w t)``.  The shoulder's range is
+    ``2 x 0.25 rad`` and the elbow's ``2 x 0.2 rad`` (to the sampling of the 200 Hz grid), the phase -1.
+    Controls: arms swinging with their legs give +1 (outside its band), still arms no phase (NaN, outside)."""
+    motion, _, problem = _motion(lambda t: 1.0 * t)
+    greville = np.array([motion.knots[i + 1:i + 4].mean() for i in range(len(motion.ctrl))])
+    ix = motion.body.coordinate_index
+    kin = Kinematics(motion.body)
+    model = ZMPModel.on_slope(kin, problem.scenario.slope, ())
+    w = 2 * np.pi / motion.total_time * 2.0
+
+    def arms(sign):
+        ctrl = motion.ctrl.copy()
+        for s, phase in (("r", 0.0), ("l", np.pi)):
+            wave = np.sin(w * greville + phase)
+            ctrl[:, ix(f"{s}_hip")] = 0.3 * wave
+            ctrl[:, ix(f"{s}_shoulder")] = sign * 0.25 * wave
+            ctrl[:, ix(f"{s}_elbow")] = 0.3 + 0.2 * wave
+        moved = Motion(motion.scenario, motion.body, motion.knots, ctrl, motion.durations, motion.per_stage)
+        return realism(moved, kin, model), moved
+
+    r, moved = arms(-1.0)
+    t = np.linspace(0.0, moved.total_time, 4001)
+    q = moved.state(t)[0]
+    for joint in ("shoulder", "elbow"):
+        expected = max(np.ptp(np.degrees(q[:, ix(f"{s}_{joint}")])) for s in "rl")
+        assert r[f"{joint}_range"]["value"] == pytest.approx(expected, rel=0.01)
+    assert r["shoulder_range"]["value"] > 25.0 and r["shoulder_range"]["outside"] is False
+    assert r["arm_leg_phase"]["value"] == pytest.approx(-1.0, abs=0.01) and r["arm_leg_phase"]["outside"] is False
+    together, _ = arms(1.0)
+    assert together["arm_leg_phase"]["value"] == pytest.approx(1.0, abs=0.01) and together["arm_leg_phase"]["outside"]
+    still, _ = arms(0.0)
+    assert np.isnan(still["arm_leg_phase"]["value"]) and still["arm_leg_phase"]["outside"]
+    assert still["shoulder_range"]["value"] == pytest.approx(0.0, abs=1e-9) and still["shoulder_range"]["outside"]
