@@ -18,7 +18,9 @@ Never a stored solution.  The template
    the one foot point the two stages share;
 4. sets the pelvis as high as the stance legs reach, solves both legs (and
    both arms, for hand targets) by two-link inverse kinematics, swings the
-   arms against the legs otherwise;
+   arms otherwise, each against the lead of its side's ankle over the other
+   (the stride, not the thigh, whose swing doubles on a steep climb), the
+   elbow flexing as the arm swings forward;
 5. at an end whose task state is ``rest``, eases the template's clock in
    the first stage, ``tau = T_1 f(t / T_1)``, or the last,
    ``tau = T - T_S f((T - t) / T_S)``, with the quintic
@@ -58,8 +60,10 @@ SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path
 LEG_REACH = 0.99               # fraction of the leg length a stance leg is stretched to
 NOMINAL_STEP = 0.30            # step length prior [fraction of body height]
 NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45, "ST": 0.5}    # s, scaled to a fixed total time
-ARM_SWING = 0.3                # arm swing against the thigh [rad/rad]
-ELBOW_FLEXION = 0.3            # rad
+ARM_SWING = 0.6                # arm swing against its side's ankle lead [rad per leg length]: 29 deg over
+                               # a 0.5 m step (0.3 rad per rad of the thigh's swing before: 17 deg; README)
+ELBOW_FLEXION = 0.3            # rad, the arm hanging
+ELBOW_SWING = 1.1              # the elbow flexes this much more per radian the arm swings forward [rad/rad]
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
 HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length
                                # ahead of a stance ankle; the trunk leans further on its own
@@ -319,23 +323,25 @@ class Template:
         q = np.zeros((n, body.n_coordinates))
         q[:, ix("pelvis_x")], q[:, ix("pelvis_y")], q[:, ix("trunk")] = x_p, y_p, trunk
         hip = np.stack([x_p, y_p], axis=1)
-        thigh_angles = {}
+        ankles = {}
         for side in ("r", "l"):
             ankle, phi = self.feet(side, t)
             a1, a2 = two_links(hip, ankle, self.geo.thigh, self.geo.shank, +1.0)
-            thigh_angles[side] = a1
+            ankles[side] = ankle[:, 0]
             q[:, ix(f"{side}_hip")] = a1 - trunk
             q[:, ix(f"{side}_knee")] = a2 - a1
             q[:, ix(f"{side}_ankle")] = phi - a2
         shoulder = hip + self.geo.trunk * np.array([-np.sin(trunk), np.cos(trunk)])
-        mean_thigh = 0.5 * (thigh_angles["r"] + thigh_angles["l"])
+        mean_ankle = 0.5 * (ankles["r"] + ankles["l"])
         for side in ("r", "l"):
             target = self._hand_targets(f"{side}_hand", t)
             if target is not None:
                 a1, a2 = two_links(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
             else:
-                a1 = self.world_down - ARM_SWING * (thigh_angles[side] - mean_thigh)
-                a2 = a1 + ELBOW_FLEXION
+                # against the ankle of its side's lead over the other, in leg lengths (the stride, not the
+                # thigh: a climb's thighs swing twice a walk's for the same steps)
+                a1 = self.world_down - ARM_SWING * (ankles[side] - mean_ankle) / self.leg
+                a2 = a1 + np.maximum(ELBOW_FLEXION + ELBOW_SWING * (a1 - self.world_down), 0.05)
             q[:, ix(f"{side}_shoulder")] = a1 - trunk
             q[:, ix(f"{side}_elbow")] = a2 - a1
         return q
