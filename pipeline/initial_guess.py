@@ -18,9 +18,8 @@ Never a stored solution.  The template
    the one foot point the two stages share;
 4. sets the pelvis as high as the stance legs reach, solves both legs (and
    both arms, for hand targets) by two-link inverse kinematics, swings the
-   arms otherwise, each against the lead of its side's ankle over the other
-   (the stride, not the thigh, whose swing doubles on a steep climb), the
-   elbow flexing as the arm swings forward;
+   arms otherwise, each against its side's ankle's lead over the other (the
+   stride), the elbow flexing as the arm swings forward;
 5. at an end whose task state is ``rest``, eases the template's clock in
    the first stage, ``tau = T_1 f(t / T_1)``, or the last,
    ``tau = T - T_S f((T - t) / T_S)``, with the quintic
@@ -60,10 +59,9 @@ SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path
 LEG_REACH = 0.99               # fraction of the leg length a stance leg is stretched to
 NOMINAL_STEP = 0.30            # step length prior [fraction of body height]
 NOMINAL_DURATION = {"DS": 0.15, "SS": 0.45, "ST": 0.5}    # s, scaled to a fixed total time
-ARM_SWING = 0.6                # arm swing against its side's ankle lead [rad per leg length]: 29 deg over
-                               # a 0.5 m step (0.3 rad per rad of the thigh's swing before: 17 deg; README)
-ELBOW_FLEXION = 0.3            # rad, the arm hanging
-ELBOW_SWING = 1.1              # the elbow flexes this much more per radian the arm swings forward [rad/rad]
+ARM_SWING = 0.6                # arm swing against its side's ankle lead [rad per leg length] (README)
+ELBOW_FLEXION = 0.3            # rad, the arm hanging; + ELBOW_SWING per rad the arm swings forward
+ELBOW_SWING = 1.1
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
 HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length
                                # ahead of a stance ankle; the trunk leans further on its own
@@ -338,9 +336,7 @@ class Template:
             if target is not None:
                 a1, a2 = two_links(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
             else:
-                # against the ankle of its side's lead over the other, in leg lengths (the stride, not the
-                # thigh: a climb's thighs swing twice a walk's for the same steps)
-                a1 = self.world_down - ARM_SWING * (ankles[side] - mean_ankle) / self.leg
+                a1 = self.world_down - ARM_SWING * (ankles[side] - mean_ankle) / self.leg   # (docstring, 4.)
                 a2 = a1 + np.maximum(ELBOW_FLEXION + ELBOW_SWING * (a1 - self.world_down), 0.05)
             q[:, ix(f"{side}_shoulder")] = a1 - trunk
             q[:, ix(f"{side}_elbow")] = a2 - a1
