@@ -87,10 +87,11 @@ def test_a_push_at_the_feasible_edge_is_never_a_plan_that_fails_between_its_samp
     """push-500 with a 70 kg body: 0.73 body weights, the 80 kg body's 571 N, between the 550 N that converges and
     the 575 N that does not (README, the range).  With 10 samples per stage the load continuation converged to a
     plan whose ZMP left the support by 7.6 cm between two samples (its replay slid 12 cm); the prediction now
-    solves it again with 24 samples (twice the 12 used) from there, and that ends
-    infeasible.  Whatever the path, the outcome is a
-    plan that keeps its constraints between the samples and validates, or a solve that says it did not
-    converge and why."""
+    solves it again with 24 samples (twice the 12 used) from there, and that ended infeasible.  With the
+    template's arm swing of session 16 the continuation's step from 0.5 to the whole load spends its iteration
+    budget instead, and the prediction ends infeasible there, saying how far it got.  Whatever the path, the
+    outcome is a plan that keeps its constraints between the samples and validates, or a solve that says it
+    did not converge and why."""
     from pipeline.between import between_samples, between_samples_faults
     from validate.compare import validate_plan
     from validate.mjcf import write_run
@@ -103,10 +104,12 @@ def test_a_push_at_the_feasible_edge_is_never_a_plan_that_fails_between_its_samp
         write_run(pred, tmp_path / "run")
         validation = validate_plan(load_plan(tmp_path / "run"))
         assert validation.passed, validation.failed()
-    else:        # measured: the gate refused the continuation's plan, and the refined solve ended infeasible
+    else:
         assert pred.result.status.value == "infeasible", pred.result.message
-        assert "24 samples per stage" in [p["phase"] for p in pred.phases]
-        assert "between them the ZMP leaves the base of support" in pred.result.message, pred.result.message
+        if "24 samples per stage" in [p["phase"] for p in pred.phases]:     # the gate refused a plan
+            assert "between them the ZMP leaves the base of support" in pred.result.message, pred.result.message
+        else:
+            assert "the load continuation solved up to" in pred.result.message, pred.result.message
 
 
 def test_a_push_past_the_static_limit_is_infeasible_with_its_reason(tmp_path):
