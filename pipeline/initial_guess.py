@@ -17,7 +17,7 @@ Never a stored solution.  The template
    that runs through each stage's support and passes, at every stage change,
    the one foot point the two stages share;
 4. sets the pelvis as high as the stance legs reach, solves both legs (and
-   both arms, for hand targets) by two-link inverse kinematics, swings the
+   both arms, for hand targets or a handle) by two-link inverse kinematics, swings the
    arms otherwise, each against its side's ankle's lead over the other (the
    stride), the elbow flexing as the arm swings forward;
 5. at an end whose task state is ``rest``, eases the template's clock in
@@ -46,7 +46,7 @@ from pipeline.body import Body
 from pipeline.bspline import basis_samples, fit_control_points
 from pipeline.formulation import Layout
 from pipeline.kinematics import Kinematics
-from pipeline.limbs import Geometry, foot_motion, rot, two_links
+from pipeline.limbs import Geometry, foot_motion, hand_target, rot, two_links
 from pipeline.scenario import Scenario
 from pipeline.stepping import FOOT_OF, footsteps, hands_over, require_forward, stages
 from pipeline.zmp import ZMPModel
@@ -332,7 +332,8 @@ class Template:
         shoulder = hip + self.geo.trunk * np.array([-np.sin(trunk), np.cos(trunk)])
         mean_ankle = 0.5 * (ankles["r"] + ankles["l"])
         for side in ("r", "l"):
-            target = self._hand_targets(f"{side}_hand", t)
+            target = hand_target(self.scenario, f"{side}_hand", t, self.times[-1], shoulder,
+                                 self.geo.upper_arm + self.geo.forearm)
             if target is not None:
                 a1, a2 = two_links(shoulder, target, self.geo.upper_arm, self.geo.forearm, -1.0)
             else:
@@ -341,18 +342,6 @@ class Template:
             q[:, ix(f"{side}_shoulder")] = a1 - trunk
             q[:, ix(f"{side}_elbow")] = a2 - a1
         return q
-
-    def _hand_targets(self, hand: str, t: np.ndarray) -> np.ndarray | None:
-        """A hand's boundary target at the start/end, blended linearly in between, at the times ``t`` (n, 2)
-        [m]; None when the scenario gives the hand no target."""
-        targets = {bc.at: bc for bc in self.scenario.boundary if bc.point == hand and bc.x is not None
-                   and bc.y is not None}
-        if not targets:
-            return None
-        start, end = targets.get("start"), targets.get("end")
-        start, end = start or end, end or start
-        u = (t / self.times[-1])[:, None]
-        return (1 - u) * np.array([start.x, start.y]) + u * np.array([end.x, end.y])
 
     def _static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Static ZMP [m], CoM [m] and pelvis x [m] of the template poses at ``times``."""

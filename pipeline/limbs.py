@@ -1,5 +1,5 @@
-"""The template's limb geometry: limb lengths, rotations, two-link inverse kinematics and the motion of a
-foot over a stage (vectorized).
+"""The template's limb geometry: limb lengths, rotations, two-link inverse kinematics, the motion of a
+foot over a stage and where a hand goes (vectorized).
 
 Used by ``pipeline.initial_guess`` to pose the legs and arms of the gait
 template; angles are absolute, from the downward vertical, CCW [rad].
@@ -12,6 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.body import Body
+
+#: A hand on a handle (``loads[i].handle``) is put this fraction of the arm's length from the shoulder.
+HANDLE_REACH = 0.9
 
 
 def rot(phi: float) -> np.ndarray:
@@ -94,3 +97,23 @@ def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landin
     ankle = lift + sm[:, None] * (land - lift)
     ankle[:, 1] += clearance * 16 * v ** 2 * (1 - v) ** 2
     return ankle, lift_angle + sm * (land_angle - lift_angle)
+
+
+def hand_target(scenario, hand: str, t: np.ndarray, total: float, shoulder: np.ndarray, arm: float):
+    """Where the template puts ``hand`` at the times ``t`` (n, 2) [m]: between its boundary targets (start, end),
+    blended linearly; else on its handle (``loads[i].handle``): at the handle's height, ``HANDLE_REACH`` of the
+    arm's length ``arm`` [m] ahead of the shoulder ``shoulder`` (n, 2) (at least 0.3 of that reach ahead, the
+    height first), so that two hands on one handle meet; None when it has neither."""
+    targets = {bc.at: bc for bc in scenario.boundary if bc.point == hand and bc.x is not None and bc.y is not None}
+    if targets:
+        start, end = targets.get("start"), targets.get("end")
+        start, end = start or end, end or start
+        u = (t / total)[:, None]
+        return (1 - u) * np.array([start.x, start.y]) + u * np.array([end.x, end.y])
+    height = next((ld.handle for ld in scenario.loads if ld.point == hand and ld.handle is not None), None)
+    if height is None:
+        return None
+    reach = HANDLE_REACH * arm
+    dy = np.clip(height - shoulder[:, 1], -reach, reach)
+    ahead = np.sqrt(np.maximum(reach ** 2 - dy ** 2, (0.3 * reach) ** 2))
+    return np.stack([shoulder[:, 0] + ahead, np.full(len(shoulder), height)], axis=1)

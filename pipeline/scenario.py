@@ -85,6 +85,8 @@ VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpa
 MAX_SLOPE_RAD = 1.2
 #: Largest ``clear_of_trunk`` of a carried object [m] (about an arm's length).
 MAX_CLEAR_OF_TRUNK_M = 0.6
+#: A handle's height above the ground [m] (``loads[i].handle``): from a low trolley's to above a tall person's head.
+HANDLE_HEIGHT_RANGE_M = (0.2, 2.5)
 #: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
 
@@ -139,7 +141,7 @@ class Scenario:
 def describe_loads(loads) -> str:
     """One line for people: forces as ``shoulder -250,+0 N``, objects as ``box 25.5 kg at r_hand+l_hand``."""
     parts = [f"{ld.point} {ld.force[0]:+g},{ld.force[1]:+g} N" + (f" {ld.moment:+g} N m" if ld.moment else "")
-             for ld in loads if not ld.mass]
+             + (f" on a handle {ld.handle:g} m high" if ld.handle is not None else "") for ld in loads if not ld.mass]
     parts += [f"{name} {sum(ld.mass for ld in shares):g} kg at {'+'.join(ld.point for ld in shares)}"
               for name, shares in carried_objects(loads).items()]
     return ", ".join(parts) or "none"
@@ -300,32 +302,30 @@ def _parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...], fie
 def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoad, ...]:
     """A force load (one AppliedLoad) or a carried object (one share per holding point)."""
     f = f"loads[{i}]"
-    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name", "clear_of_trunk"})
+    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name", "clear_of_trunk", "handle"})
     if ("point" in d) == ("points" in d):
-        raise r.fail(f, "expected point (one named point) or points (an object held by several), not "
+        raise r.fail(f, "expected point (one named point) or points (held by several), not "
                      + ("both" if "point" in d else "neither"))
+    points = _load_points(r, d, f, body)
     if "mass" not in d:
-        for key in ("points", "name", "clear_of_trunk"):
+        for key in ("name", "clear_of_trunk"):
             if key in d:
-                raise r.fail(f"{f}.{key}", "only a carried object (a load with a mass) takes it; "
-                             "a force acts at one point")
-        point = r.string(d["point"], f"{f}.point", list(body.point_names))
+                raise r.fail(f"{f}.{key}", "only a carried object (a load with a mass) takes it")
         force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
         moment = r.number(d.get("moment", 0.0), f"{f}.moment")
-        return (AppliedLoad(point=point, force=force, moment=moment),)
+        handle = (r.number(d["handle"], f"{f}.handle", *HANDLE_HEIGHT_RANGE_M) if "handle" in d else None)
+        k = len(points)                         # shared equally by the points that hold it
+        return tuple(AppliedLoad(point=p, force=(force[0] / k, force[1] / k), moment=moment / k, handle=handle,
+                                 handle_name=f"handle{i}" if handle is not None else "") for p in points)
+    if "handle" in d:
+        raise r.fail(f"{f}.handle", "only a force load (a push or a pull) takes a handle; a carried object's "
+                     "weight follows from its mass")
     if "force" in d:
         raise r.fail(f"{f}.force", "expected mass or force, not both (an object's weight follows from its mass)")
     if "moment" in d:
         raise r.fail(f"{f}.moment", "a carried object (a load with a mass) takes no moment: its weight and "
                      "inertia follow from its mass and the points that hold it")
     mass = r.number(d["mass"], f"{f}.mass", 0.0, MASS_RANGE_KG[1], low_open=True)
-    if "points" in d:
-        items = r.sequence(d["points"], f"{f}.points", min_length=1)
-        points = tuple(r.string(p, f"{f}.points[{k}]", list(body.point_names)) for k, p in enumerate(items))
-        if len(set(points)) < len(points):
-            raise r.fail(f"{f}.points", f"expected distinct points, got {list(points)}")
-    else:
-        points = (r.string(d["point"], f"{f}.point", list(body.point_names)),)
     name = check_name(r, d["name"], f"{f}.name", "the object's bodies in the MJCF") if "name" in d else f"object{i}"
     clear = r.number(d.get("clear_of_trunk", 0.0), f"{f}.clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M)
     root = next(seg.name for seg in body.segments if seg.parent is None)
@@ -335,6 +335,17 @@ def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoa
                      "held in front of it; expected holding points on the arms or legs")
     return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name,
                              clear_of_trunk=clear) for p in points)
+
+
+def _load_points(r: Reader, d: dict, f: str, body: Body) -> tuple[str, ...]:
+    """A load's ``point`` or its distinct ``points``."""
+    if "point" in d:
+        return (r.string(d["point"], f"{f}.point", list(body.point_names)),)
+    items = r.sequence(d["points"], f"{f}.points", min_length=1)
+    points = tuple(r.string(p, f"{f}.points[{k}]", list(body.point_names)) for k, p in enumerate(items))
+    if len(set(points)) < len(points):
+        raise r.fail(f"{f}.points", f"expected distinct points, got {list(points)}")
+    return points
 
 
 def _parse_stepping(r: Reader, doc: object):

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
 from pipeline.scenario import (
     BOUNDARY_STATES,
+    HANDLE_HEIGHT_RANGE_M,
     MAX_CLEAR_OF_TRUNK_M,
     MAX_SAMPLES_PER_STAGE,
     MAX_SLOPE_RAD,
@@ -70,7 +71,7 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
 def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
     """One resolved load (``AppliedLoad`` as data): a force at a point, or a carried object's share."""
     # mass, object, clear_of_trunk: result files written before issue 15 had forces only
-    d = r.mapping(item, f, {"point", "force", "moment", "mass", "object", "clear_of_trunk"},
+    d = r.mapping(item, f, {"point", "force", "moment", "mass", "object", "clear_of_trunk", "handle", "handle_name"},
                   {"point", "force", "moment"})
     point = r.string(d["point"], f"{f}.point", list(body.point_names))
     force = r.vector2(d["force"], f"{f}.force")
@@ -82,7 +83,16 @@ def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
         if obj != "":
             raise r.fail(f"{f}.object", f"only a carried object's share (a load with a mass) has one, got "
                          f"{describe(obj)}")
-        return AppliedLoad(point=point, force=force, moment=moment, clear_of_trunk=clear)
+        handle = d.get("handle")
+        handle = None if handle is None else r.number(handle, f"{f}.handle", *HANDLE_HEIGHT_RANGE_M)
+        name = d.get("handle_name", "")
+        if (handle is None) != (name == ""):
+            raise r.fail(f"{f}.handle_name", "expected a handle's name exactly when the load has a handle height, "
+                         f"got handle {describe(handle)}, handle_name {describe(name)}")
+        if name:
+            name = check_name(r, name, f"{f}.handle_name", "a handle")
+        return AppliedLoad(point=point, force=force, moment=moment, clear_of_trunk=clear, handle=handle,
+                           handle_name=name)
     obj = check_name(r, d.get("object"), f"{f}.object", "the object's bodies in the MJCF")
     if force != (0.0, 0.0) or moment != 0.0:
         raise r.fail(f, f"a carried object's share has no force or moment (its weight follows from its mass), got "

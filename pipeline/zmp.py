@@ -25,7 +25,7 @@ at rest).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,11 +55,16 @@ class AppliedLoad:
     #: a carried object's share: how far in front of the trunk's line its point is held [m] (0: anywhere;
     #: ``pipeline.formulation.carry``)
     clear_of_trunk: float = 0.0
+    #: a force applied at a handle: the height [m] above the ground its point is held at, at every instant
+    #: (None: anywhere), and the handle's name, shared by the points that hold it together
+    #: (``pipeline.formulation.handle``)
+    handle: float | None = None
+    handle_name: str = ""
 
     def scaled(self, factor: float) -> AppliedLoad:
         """The same load with its force, moment and mass multiplied by ``factor`` (its geometry unchanged)."""
-        return AppliedLoad(self.point, (factor * self.force[0], factor * self.force[1]), factor * self.moment,
-                           factor * self.mass, self.object, self.clear_of_trunk)
+        return replace(self, force=(factor * self.force[0], factor * self.force[1]), moment=factor * self.moment,
+                       mass=factor * self.mass)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ import numpy as np
 
 @functools.lru_cache(maxsize=4)
 def small_problem(form: str = "per-sample", standing: bool = False):
-    """A 7-stage problem with a load, a carried object and a slope, so that every term is non-trivial; its
+    """A 7-stage problem with a load, a carried object, a handle (held at the elbows: both kinds of its rows)
+    and a slope, so that every term is non-trivial; its
     pattern ends in the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
     ``standing``: the pattern starts and ends on standing stages (``LST ... RST``), so its ends are at rest
     and the ZMP support rows at those changes are inequalities.
@@ -26,7 +27,8 @@ def small_problem(form: str = "per-sample", standing: bool = False):
 
     doc = {"name": "small", "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
-                     {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2}],
+                     {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2},
+                     {"points": ["r_elbow", "l_elbow"], "force": [-20.0, 4.0], "handle": 1.0}],
            "stepping": {"pattern": STANDING if standing else ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"],
                         "total_time": 2.6},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},

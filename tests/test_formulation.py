@@ -71,7 +71,8 @@ def test_com_acceleration_cost_is_zero_at_rest_and_counts_loads():
     static = zm.static_reaction(problem.body.mass)
     assert np.allclose(rest.tangential, static[0]) and np.allclose(rest.normal, static[1])
     assert zm.object_mass == 6.0                                                  # the carried bag's weight too
-    assert abs(static[0] - (-(problem.body.mass + 6.0) * zm.gravity[0] + 80.0)) < 1e-9   # the load pulls -80 N
+    # the shoulder's load pulls -80 N, the handle's -20 N
+    assert abs(static[0] - (-(problem.body.mass + 6.0) * zm.gravity[0] + 80.0 + 20.0)) < 1e-9
 
     term = next(t for _, t in problem.costs if isinstance(t, ComAccelerationCost))
     ev = problem.evaluate(x0)

@@ -189,7 +189,6 @@ def test_a_scenario_object_is_shared_between_its_points():
     ({"point": "r_hand", "mass": -3.0}, "loads[0].mass", "-3"),
     ({"point": "r_hand", "mass": "heavy"}, "loads[0].mass", "heavy"),
     ({"point": "r_hand", "mass": 5.0, "name": "../x"}, "loads[0].name", "name"),
-    ({"points": ["r_hand"], "force": [0.0, -50.0]}, "loads[0].points", "mass"),
     ({"point": "r_hand", "force": [0.0, -50.0], "name": "box"}, "loads[0].name", "mass"),
     ({"point": "r_hand", "force": [0.0, -50.0], "clear_of_trunk": 0.2}, "loads[0].clear_of_trunk", "mass"),
     ({"point": "r_hand", "mass": 5.0, "clear_of_trunk": -0.1}, "loads[0].clear_of_trunk", "-0.1"),

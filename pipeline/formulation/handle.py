@@ -1,0 +1,97 @@
+"""A pushed or pulled handle (a cart's, a trolley's): the points that hold it at its height, together.
+
+The paper's push acts at a point of the body (the shoulder), which the body
+may lower at will: folding at the hips lowers the push's line of action, so
+a heavy push jackknifes (README, "Human motion").  A person pushes a cart at
+its handle, whose height the cart fixes.  A force load with ``handle: h``
+[m] (scenario ``loads[i]``) acts at points held ``h`` above the ground at
+every instant; held by several points (``points: [r_hand, l_hand]``, the
+force shared equally), they hold it at one x too: a bar across the body,
+seen from the side.  The handle's x is free (the cart moves as the hands
+do).  Without ``handle`` the load is the paper's.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.formulation.term import Term, TermValue, register
+
+if TYPE_CHECKING:
+    from pipeline.formulation.evaluation import Evaluation
+    from pipeline.scenario import Scenario
+
+
+def handles(scenario: Scenario) -> dict[str, tuple[float, list[str]]]:
+    """Each handle's height [m] and the points holding it, in load order: name -> (height, points)."""
+    out: dict[str, tuple[float, list[str]]] = {}
+    for ld in scenario.loads:
+        if ld.handle is not None:
+            out.setdefault(ld.handle_name, (ld.handle, []))[1].append(ld.point)
+    return out
+
+
+@register
+class HandleGrip(Term):
+    """The points holding a handle at its height, ``y_p - h`` [m], and together, ``x_p - x_first`` [m] for every
+    point but the handle's first, each within ``+- stance_tolerance`` at every instant (a stage change's second
+    sample is the first one's instant and has no rows, as in ``TrunkClearance``)."""
+
+    name, unit, order, scale, tolerance, sampled = "handle_grip", "m", 88, 1e-3, 1e-4, True
+
+    @classmethod
+    def applies(cls, problem) -> bool:
+        return bool(handles(problem.scenario))
+
+    @classmethod
+    def named_points(cls, scenario: Scenario) -> set[str]:
+        return {p for _, points in handles(scenario).values() for p in points}
+
+    @cached_property
+    def _layout(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, float]]]:
+        """(samples of the rows, the instants, one ``(kind, point, reference)`` per block of rows: ``("y",
+        point, height)`` or ``("x", point, first point)``), the blocks in that order, each over every instant."""
+        instants = np.flatnonzero(~self.problem.samples.repeat)
+        blocks: list[tuple[str, str, float | str]] = []
+        for height, points in handles(self.problem.scenario).values():
+            blocks += [("y", p, height) for p in points]
+            blocks += [("x", p, points[0]) for p in points[1:]]
+        return np.tile(instants, len(blocks)), instants, blocks
+
+    def rows(self) -> np.ndarray:
+        return self._layout[0]
+
+    def bounds(self):
+        tol = self.problem.options.stance_tolerance
+        m = len(self.rows())
+        return np.full(m, -tol), np.full(m, tol)
+
+    @cached_property
+    def _depends(self) -> np.ndarray:
+        _, instants, blocks = self._layout
+        kin = self.problem.kin
+        chains = [kin.dependence([kin.index[p]] + ([kin.index[ref]] if kind == "x" else [])).any(axis=0)
+                  for kind, p, ref in blocks]
+        return np.repeat(np.array(chains), len(instants), axis=0)
+
+    def depends(self):
+        """A row depends on its point's chain (and the first point's, for ``x``) only."""
+        return self._depends
+
+    def evaluate(self, ev: Evaluation) -> TermValue:
+        rows, instants, blocks = self._layout
+        values, grads = [], []
+        for kind, point, ref in blocks:
+            pos, _, jac, _ = ev.point(point)
+            if kind == "y":
+                values.append(pos[instants, 1] - ref)
+                grads.append(jac[instants, 1])
+            else:
+                first, _, j_first, _ = ev.point(ref)
+                values.append(pos[instants, 0] - first[instants, 0])
+                grads.append(jac[instants, 0] - j_first[instants, 0])
+        gq = np.concatenate(grads)
+        return TermValue(np.concatenate(values), ev.chain(rows, gq, depends=self._depends), rows)
