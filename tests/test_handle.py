@@ -128,3 +128,19 @@ def test_a_push_at_a_handle_holds_it_leans_with_the_whole_body_and_validates(tmp
     ev = free.problem.evaluate(free.result.x)
     hand = free.problem.kin.evaluate(ev.q, points=np.array([free.problem.kin.index["r_hand"]])).pos[:, 0]
     assert np.ptp(hand[:, 1]) > 0.1
+
+
+def test_the_shipped_example_and_its_handle_height_sweep_are_valid():
+    """``models/examples/push-250-handle.yaml`` parses with its handle; ``models/sweeps/handle-height.yaml``
+    (its base relative to the sweep file) expands to six points whose hands hold handles 0.8 to 1.3 m high."""
+    from importlib import resources
+
+    from pipeline.app.sweepfile import load_sweep
+    from pipeline.scenario import load_scenario
+
+    models = resources.files("models")
+    example = load_scenario(str(models.joinpath("examples", "push-250-handle.yaml")))
+    assert {(ld.point, ld.handle) for ld in example.loads} == {("r_hand", 1.0), ("l_hand", 1.0)}
+    sweep = load_sweep(str(models.joinpath("sweeps", "handle-height.yaml")))
+    heights = [sorted({ld.handle for ld in p.scenario.loads}) for p in sweep.points]
+    assert heights == [[pytest.approx(h)] for h in (0.8, 0.9, 1.0, 1.1, 1.2, 1.3)]
