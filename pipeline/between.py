@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.formulation.handle import handles
 from pipeline.formulation.options import Options
 
 #: Grid of the between-samples check [s].
@@ -23,7 +24,9 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
     Largest ZMP distance outside the base of support [m], smallest normal
     reaction [body weights], largest |F_t| / F_n, largest |y| of a stance
     point [m], largest |x velocity| of a non-slipping stance point [m/s],
-    largest depth below the ground of a free (swinging) foot point [m].
+    largest depth below the ground of a free (swinging) foot point [m],
+    largest distance of a point holding a handle from its height or from the
+    handle's first point's x [m] (0 without a handle).
     """
     from pipeline.motion import Motion
     from pipeline.stepping import FOOT_POINTS
@@ -46,13 +49,17 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
     slip = max((abs(pts.vel[k, col[p], 0]) for k, j in enumerate(stage) for p in problem.stages[j].no_slip),
                default=0.0)
     depth = max((-pts.pos[k, col[p], 1] for k, j in enumerate(stage) for p in problem.stages[j].free), default=0.0)
+    grip = 0.0
+    for h, held in handles(problem.scenario).values():
+        at = kin.evaluate(q, points=np.array([kin.index[p] for p in held])).pos          # (n, K, 2)
+        grip = max(grip, float(np.abs(at[:, :, 1] - h).max()), float(np.abs(at[:, :, 0] - at[:, :1, 0]).max()))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.abs(zmp.tangential) / zmp.normal
     return {"zmp_outside_support_m": float(np.max(np.maximum(lo - zmp.x, 0) + np.maximum(zmp.x - hi, 0))),
             "normal_force_min_bw": float(zmp.normal.min() / weight),
             "friction_ratio_max": float(np.max(np.where(zmp.normal > 0, ratio, np.inf))),
             "stance_height_max_m": float(height), "stance_slip_max_mps": float(slip),
-            "free_point_depth_max_m": float(max(depth, 0.0)), "grid_step_s": step}
+            "free_point_depth_max_m": float(max(depth, 0.0)), "handle_grip_max_m": grip, "grid_step_s": step}
 
 
 #: How far the motion between the samples may depart from what the constraints ask at them before a converged
@@ -91,4 +98,6 @@ def between_samples_faults(problem, dense: dict) -> list[str]:
         faults.append(f"a stance point slides at {dense['stance_slip_max_mps']:.3f} m/s")
     if dense["free_point_depth_max_m"] > height:
         faults.append(f"a swinging foot point goes {1000 * dense['free_point_depth_max_m']:.1f} mm into the ground")
+    if dense.get("handle_grip_max_m", 0.0) > height:           # (results written before handles have none)
+        faults.append(f"a point holding a handle leaves it by {1000 * dense['handle_grip_max_m']:.1f} mm")
     return faults

@@ -31,26 +31,25 @@ it is ``rest`` at an end on a standing stage (``LST``/``RST``) and ``free`` at
 the other, else ``steady`` where the pattern allows it (its last stage is its
 first or that stage's mirror) and ``free`` where it does not.
 
-A load gives either ``force`` (and ``moment``), constant, at one ``point``, or
-``mass``: a carried object held at ``point`` or by ``points`` (its mass shared
-equally between them), whose weight and inertial force follow the holding
-points' motion (``pipeline.zmp``).  ``name`` (an object's, default
-``object<i>``, ``i`` the load's index) names its bodies in the MJCF.
-``clear_of_trunk`` (an object's, m, default 0: anywhere) holds each of its
-points at least that far in front of the hip-shoulder line
-(``pipeline.formulation.carry``).
+The loads (``loads``: forces, at a point, shared by points or at a handle,
+and carried objects) are read by ``pipeline.scenario_loads``.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, ROOT_POINT, Body, load_body, model_path
+from pipeline.body import HEIGHT_RANGE_M, MASS_RANGE_KG, Body, load_body, model_path
 from pipeline.errors import InputError
-from pipeline.schema import Reader, describe, printable, read_yaml
+from pipeline.scenario_loads import (  # noqa: F401  (re-exported: the record reads loads with them)
+    HANDLE_HEIGHT_RANGE_M,
+    MAX_CLEAR_OF_TRUNK_M,
+    check_handle_targets,
+    parse_loads,
+)
+from pipeline.schema import NAME_PATTERN, Reader, check_name, describe, printable, read_yaml  # noqa: F401
 from pipeline.zmp import AppliedLoad, carried_objects
 
 #: Stage types of the stepping pattern (SPEC section 5; ``LST``/``RST`` stand on both flat feet,
@@ -83,24 +82,6 @@ MIRROR_STAGE = {"LDS": "RDS", "RDS": "LDS", "LSS": "RSS", "RSS": "LSS", "LST": "
 #: validate/compare.py); a scenario's ``validation`` section overrides them.
 VALIDATION_THRESHOLDS = dict(read_yaml(Path(str(resources.files("models").joinpath("validation.yaml")))))
 MAX_SLOPE_RAD = 1.2
-#: Largest ``clear_of_trunk`` of a carried object [m] (about an arm's length).
-MAX_CLEAR_OF_TRUNK_M = 0.6
-#: A handle's height above the ground [m] (``loads[i].handle``): from a low trolley's to above a tall person's head.
-HANDLE_HEIGHT_RANGE_M = (0.2, 2.5)
-#: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
-NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
-
-
-def check_name(r: Reader, value: object, field: str, names: str = "the output directory") -> str:
-    """A scenario, sweep or object name: letters, digits, ``.``, ``_``, ``-``, not starting with a dot
-    (InputError); ``names`` says what it names, for the message."""
-    if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
-        shown = printable(value) if isinstance(value, str) and 0 < len(value) <= 40 else describe(value)
-        raise r.fail(field, f"expected a name of letters, digits, '.', '_' and '-' (at most 128, not starting "
-                     f"with a dot; it names {names}), got {shown}")
-    return value
-
-
 @dataclass(frozen=True)
 class BoundaryCondition:
     """A named point's prescribed position at the start or end of the motion (Eq. 21) [m]."""
@@ -195,19 +176,12 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     slope = r.number(ground.get("slope", 0.0), "ground.slope", -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
     friction = r.number(ground.get("friction", 1.0), "ground.friction", 0.0, 10.0, low_open=True)
 
-    loads: list[AppliedLoad] = []
-    for i, item in enumerate(r.sequence(top.get("loads", []) or [], "loads")):
-        shares = _parse_load(r, item, i, body)
-        if shares[0].object and any(ld.object == shares[0].object for ld in loads):
-            given = isinstance(item, dict) and "name" in item
-            raise r.fail(f"loads[{i}].name", f"expected a name no other object has, got {shares[0].object}"
-                         + ("" if given else " (its default name: give it a name)"))
-        loads.extend(shares)
-    loads = tuple(loads)
+    loads = parse_loads(r, top.get("loads", []) or [], body)
     pattern, bounds, total = _parse_stepping(r, top["stepping"])
     boundary = tuple(_parse_boundary(r, item, f"boundary[{i}]", body)
                      for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
     _unique_targets(r, boundary)
+    check_handle_targets(r, loads, boundary)
     states = _parse_states(r, top.get("boundary_states"), pattern)
     samples = r.integer(top.get("samples_per_stage", 10), "samples_per_stage", 2, MAX_SAMPLES_PER_STAGE)
     optimizer = _parse_optimizer(r, top.get("optimizer", {}), "optimizer")
@@ -297,55 +271,6 @@ def _parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...], fie
         else:
             out[key] = r.number(value, f, low, high)
     return out
-
-
-def _parse_load(r: Reader, item: object, i: int, body: Body) -> tuple[AppliedLoad, ...]:
-    """A force load (one AppliedLoad) or a carried object (one share per holding point)."""
-    f = f"loads[{i}]"
-    d = r.mapping(item, f, {"point", "points", "force", "moment", "mass", "name", "clear_of_trunk", "handle"})
-    if ("point" in d) == ("points" in d):
-        raise r.fail(f, "expected point (one named point) or points (held by several), not "
-                     + ("both" if "point" in d else "neither"))
-    points = _load_points(r, d, f, body)
-    if "mass" not in d:
-        for key in ("name", "clear_of_trunk"):
-            if key in d:
-                raise r.fail(f"{f}.{key}", "only a carried object (a load with a mass) takes it")
-        force = r.vector2(d.get("force", [0.0, 0.0]), f"{f}.force")
-        moment = r.number(d.get("moment", 0.0), f"{f}.moment")
-        handle = (r.number(d["handle"], f"{f}.handle", *HANDLE_HEIGHT_RANGE_M) if "handle" in d else None)
-        k = len(points)                         # shared equally by the points that hold it
-        return tuple(AppliedLoad(point=p, force=(force[0] / k, force[1] / k), moment=moment / k, handle=handle,
-                                 handle_name=f"handle{i}" if handle is not None else "") for p in points)
-    if "handle" in d:
-        raise r.fail(f"{f}.handle", "only a force load (a push or a pull) takes a handle; a carried object's "
-                     "weight follows from its mass")
-    if "force" in d:
-        raise r.fail(f"{f}.force", "expected mass or force, not both (an object's weight follows from its mass)")
-    if "moment" in d:
-        raise r.fail(f"{f}.moment", "a carried object (a load with a mass) takes no moment: its weight and "
-                     "inertia follow from its mass and the points that hold it")
-    mass = r.number(d["mass"], f"{f}.mass", 0.0, MASS_RANGE_KG[1], low_open=True)
-    name = check_name(r, d["name"], f"{f}.name", "the object's bodies in the MJCF") if "name" in d else f"object{i}"
-    clear = r.number(d.get("clear_of_trunk", 0.0), f"{f}.clear_of_trunk", 0.0, MAX_CLEAR_OF_TRUNK_M)
-    root = next(seg.name for seg in body.segments if seg.parent is None)
-    on_trunk = [p for p in points if p == ROOT_POINT or body.point_owner.get(p) == root]
-    if clear > 0.0 and on_trunk:
-        raise r.fail(f"{f}.clear_of_trunk", f"an object held at {on_trunk[0]} moves with the trunk and cannot be "
-                     "held in front of it; expected holding points on the arms or legs")
-    return tuple(AppliedLoad(point=p, force=(0.0, 0.0), moment=0.0, mass=mass / len(points), object=name,
-                             clear_of_trunk=clear) for p in points)
-
-
-def _load_points(r: Reader, d: dict, f: str, body: Body) -> tuple[str, ...]:
-    """A load's ``point`` or its distinct ``points``."""
-    if "point" in d:
-        return (r.string(d["point"], f"{f}.point", list(body.point_names)),)
-    items = r.sequence(d["points"], f"{f}.points", min_length=1)
-    points = tuple(r.string(p, f"{f}.points[{k}]", list(body.point_names)) for k, p in enumerate(items))
-    if len(set(points)) < len(points):
-        raise r.fail(f"{f}.points", f"expected distinct points, got {list(points)}")
-    return points
 
 
 def _parse_stepping(r: Reader, doc: object):

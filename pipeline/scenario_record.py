@@ -70,7 +70,8 @@ def scenario_from_dict(d: dict, source: str) -> Scenario:
 
 def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
     """One resolved load (``AppliedLoad`` as data): a force at a point, or a carried object's share."""
-    # mass, object, clear_of_trunk: result files written before issue 15 had forces only
+    # mass, object, clear_of_trunk: result files written before issue 15 had forces only; handle, handle_name:
+    # before session 16 (2026-12-21), none
     d = r.mapping(item, f, {"point", "force", "moment", "mass", "object", "clear_of_trunk", "handle", "handle_name"},
                   {"point", "force", "moment"})
     point = r.string(d["point"], f"{f}.point", list(body.point_names))
@@ -93,6 +94,8 @@ def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:
             name = check_name(r, name, f"{f}.handle_name", "a handle")
         return AppliedLoad(point=point, force=force, moment=moment, clear_of_trunk=clear, handle=handle,
                            handle_name=name)
+    if d.get("handle") is not None or d.get("handle_name", ""):
+        raise r.fail(f"{f}.handle", "a carried object's share has no handle (only a force load takes one)")
     obj = check_name(r, d.get("object"), f"{f}.object", "the object's bodies in the MJCF")
     if force != (0.0, 0.0) or moment != 0.0:
         raise r.fail(f, f"a carried object's share has no force or moment (its weight follows from its mass), got "

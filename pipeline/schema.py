@@ -174,3 +174,17 @@ def describe(value: Any) -> str:
     if len(text) > 40:
         text = text[:37] + "..."
     return f"{type(value).__name__} {text}"
+#: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
+
+
+def check_name(r: Reader, value: object, field: str, names: str = "the output directory") -> str:
+    """A scenario, sweep or object name: letters, digits, ``.``, ``_``, ``-``, not starting with a dot
+    (InputError); ``names`` says what it names, for the message."""
+    if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
+        shown = printable(value) if isinstance(value, str) and 0 < len(value) <= 40 else describe(value)
+        raise r.fail(field, f"expected a name of letters, digits, '.', '_' and '-' (at most 128, not starting "
+                     f"with a dot; it names {names}), got {shown}")
+    return value
+
+

@@ -36,12 +36,55 @@ def test_a_handle_s_force_is_shared_by_the_points_that_hold_it():
     ({"point": "r_hand", "force": [-50.0, 0.0], "handle": float("nan")}, "loads[0].handle", "finite"),
     ({"points": ["r_hand", "r_hand"], "force": [-50.0, 0.0], "handle": 1.0}, "loads[0].points", "distinct"),
     ({"points": ["r_hand", "l_hand"], "force": [-50.0, 0.0], "name": "cart"}, "loads[0].name", "mass"),
+    ({"point": "l_toe", "force": [-50.0, 0.0], "handle": 1.0}, "loads[0].handle", "on a foot"),
+    ({"points": ["r_hand", "r_ankle"], "force": [-50.0, 0.0], "handle": 1.0}, "loads[0].handle", "r_ankle"),
+    ({"point": "r_hand", "force": [-50.0, 0.0], "handle": 2.4}, "loads[0].handle", "at most 2.2"),
+    ({"point": "hip", "force": [-50.0, 0.0], "handle": 1.2}, "loads[0].handle", "hip can reach"),
 ])
 def test_a_bad_handle_is_one_line_naming_the_field(load, field, words):
     with pytest.raises(InputError) as err:
         parse_scenario(_doc(**load), "s.yaml")
     text = str(err.value)
     assert text.startswith(f"s.yaml: {field}:") and words in text and "\n" not in text
+
+
+@pytest.mark.parametrize("extra,field,words", [
+    ({"loads": [{"point": "r_hand", "force": [-50.0, 0.0], "handle": 1.0},
+                {"point": "r_hand", "force": [-50.0, 0.0], "handle": 1.0}]}, "loads[1].handle", "already holds"),
+    ({"boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_hand", "at": "end", "y": 1.0}]},
+     "boundary[1].y", "sets its height"),
+    ({"boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_hand", "at": "end", "x": 2.0}]},
+     "boundary[1].x", "r_hand instead"),
+])
+def test_a_handle_that_no_motion_could_hold_is_refused(extra, field, words):
+    """A point on two handles, a boundary height on a handle's point, an x target on its second point: each is a
+    row the handle already gives or one no motion meets (one line naming the field); an x target on the
+    handle's first point is the control, accepted."""
+    doc = {**_doc(points=["r_hand", "l_hand"], force=[-50.0, 0.0], handle=1.0), **extra}
+    with pytest.raises(InputError) as err:
+        parse_scenario(doc, "s.yaml")
+    text = str(err.value)
+    assert text.startswith(f"s.yaml: {field}:") and words in text and "\n" not in text
+    control = {**_doc(points=["r_hand", "l_hand"], force=[-50.0, 0.0], handle=1.0),
+               "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "r_hand", "at": "end", "x": 2.0}]}
+    assert parse_scenario(control, "s.yaml").loads[0].handle == 1.0
+
+
+def test_on_a_slope_the_height_is_along_the_ground_s_normal():
+    """The derivative cases' problem (slope 0.1, a handle 1.0 m high held at the elbows): the rows are the
+    elbows' y in the ground frame minus 1.0 (not their height along gravity), and the left elbow's x from the
+    right's there."""
+    from tests.problems import small_problem
+
+    problem, x0 = small_problem()
+    assert problem.scenario.slope == pytest.approx(0.1)
+    term = next(t for t in problem.constraints if t.name == "handle_grip")
+    ev = problem.evaluate(x0 + np.random.default_rng(3).normal(0.0, 0.01, x0.shape))
+    instants = np.flatnonzero(~problem.samples.repeat)
+    right, left = (problem.kin.evaluate(ev.q, points=np.array([problem.kin.index[p]])).pos[instants, 0]
+                   for p in ("r_elbow", "l_elbow"))
+    np.testing.assert_allclose(term.evaluate(ev).value, np.concatenate(
+        [right[:, 1] - 1.0, left[:, 1] - 1.0, left[:, 0] - right[:, 0]]), atol=1e-12)
 
 
 def _push_at_handle(height: float = 1.0, force: float = -250.0):

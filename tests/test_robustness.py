@@ -245,14 +245,16 @@ def test_between_samples_faults_name_each_fault_with_its_numbers():
 
     problem, _ = small_problem()
     ok = {"zmp_outside_support_m": 0.004, "normal_force_min_bw": 0.2, "friction_ratio_max": 0.99,
-          "stance_height_max_m": 0.0009, "stance_slip_max_mps": 0.009, "free_point_depth_max_m": 0.0009}
+          "stance_height_max_m": 0.0009, "stance_slip_max_mps": 0.009, "free_point_depth_max_m": 0.0009,
+          "handle_grip_max_m": 0.0009}
     assert between_samples_faults(problem, ok) == []
     for key, value, phrase in (("zmp_outside_support_m", 0.076, "leaves the base of support by 7.6 cm"),
                                ("friction_ratio_max", 1.04, "needs friction 1.04"),
                                ("normal_force_min_bw", 0.1, "falls to 0.10 body weights"),
                                ("stance_height_max_m", 0.003, "leaves the ground by 3.0 mm"),
                                ("stance_slip_max_mps", 0.02, "slides at 0.020 m/s"),
-                               ("free_point_depth_max_m", 0.0038, "swinging foot point goes 3.8 mm into the ground")):
+                               ("free_point_depth_max_m", 0.0038, "swinging foot point goes 3.8 mm into the ground"),
+                               ("handle_grip_max_m", 0.0042, "holding a handle leaves it by 4.2 mm")):
         faults = between_samples_faults(problem, {**ok, key: value})
         assert len(faults) == 1 and phrase in faults[0], faults
 

@@ -8,7 +8,8 @@ its handle, whose height the cart fixes.  A force load with ``handle: h``
 every instant; held by several points (``points: [r_hand, l_hand]``, the
 force shared equally), they hold it at one x too: a bar across the body,
 seen from the side.  The handle's x is free (the cart moves as the hands
-do).  Without ``handle`` the load is the paper's.
+do).  On a slope the height is along the ground's normal (y, as everywhere in
+the model).  Without ``handle`` the load is the paper's.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ class HandleGrip(Term):
         return {p for _, points in handles(scenario).values() for p in points}
 
     @cached_property
-    def _layout(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, float]]]:
+    def _layout(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, float | str]]]:
         """(samples of the rows, the instants, one ``(kind, point, reference)`` per block of rows: ``("y",
         point, height)`` or ``("x", point, first point)``), the blocks in that order, each over every instant."""
         instants = np.flatnonzero(~self.problem.samples.repeat)
