@@ -9,7 +9,8 @@ foot's support, the loads and the slope cannot be carried, and the question
 "why did it not converge" has a physical answer with numbers.
 
 ``static_balance`` finds the posture (stance foot flat, heel at x = 0, the
-other foot above the ground, every coordinate within its limits) whose static
+other foot above the ground, every coordinate within its limits, the points
+on a handle at its height and x: ``loads[i].handle``) whose static
 ZMP lies deepest inside ``[heel + zmp_margin, toe - zmp_margin]`` (SLSQP on
 the 13 coordinates, analytical gradients from ``ZMPModel``).  Beside it, the
 two limits that do not depend on the posture: friction (the static ground
@@ -168,8 +169,13 @@ class _Posture:
         self.model = ZMPModel(self.kin, gravity, loads)
         self.slope = float(np.arctan2(-gravity[0], -gravity[1]))
         feet = {f"{STANCE}_heel", f"{STANCE}_toe", f"{SWING}_heel", f"{SWING}_toe", f"{STANCE}_ankle"}
-        self.rows = np.array([self.kin.index[p] for p in sorted(feet)])
-        self.slot = {p: i for i, p in enumerate(sorted(feet))}
+        #: a handle's points at its height and at its first point's x (``loads[i].handle``): (point, height, first)
+        first = {}
+        self.grips = [(ld.point, ld.handle, first.setdefault(ld.handle_name, ld.point))
+                      for ld in loads if ld.handle is not None]
+        named = sorted(feet | {p for p, _, _ in self.grips})
+        self.rows = np.array([self.kin.index[p] for p in named])
+        self.slot = {p: i for i, p in enumerate(named)}
         heel, toe = body.local_point(f"{STANCE}_heel"), body.local_point(f"{STANCE}_toe")
         self.foot_length = float(toe[0] - heel[0])
         self.lo, self.hi = zmp_margin, self.foot_length - zmp_margin
@@ -186,10 +192,19 @@ class _Posture:
         return float(z.x[0]), z.dx["q"][0]
 
     def _stance(self, q):
-        """The flat stance foot: heel at the origin, toe on the ground; values (3,) and Jacobian (3, 13)."""
+        """The flat stance foot: heel at the origin, toe on the ground, and the points on a handle there
+        (height, and the first point's x); values (3 + G,) and Jacobian (3 + G, 13)."""
         pos, jac = self._feet(q)
         h, t = self.slot[f"{STANCE}_heel"], self.slot[f"{STANCE}_toe"]
-        return np.array([pos[h, 0], pos[h, 1], pos[t, 1]]), np.vstack([jac[h, 0], jac[h, 1], jac[t, 1]])
+        values, rows = [pos[h, 0], pos[h, 1], pos[t, 1]], [jac[h, 0], jac[h, 1], jac[t, 1]]
+        for point, height, ref in self.grips:
+            k, f = self.slot[point], self.slot[ref]
+            values.append(pos[k, 1] - height)
+            rows.append(jac[k, 1])
+            if point != ref:
+                values.append(pos[k, 0] - pos[f, 0])
+                rows.append(jac[k, 0] - jac[f, 0])
+        return np.array(values), np.vstack(rows)
 
     def _clear(self, q):
         """The other foot's heel and toe above the ground; values (2,) (>= 0) and Jacobian (2, 13)."""
@@ -208,7 +223,8 @@ class _Posture:
             return self._stance(v[:-1])[0]
 
         def eq_jac(v):
-            return np.column_stack([self._stance(v[:-1])[1], np.zeros(3)])
+            jac = self._stance(v[:-1])[1]
+            return np.column_stack([jac, np.zeros(len(jac))])
 
         def ineq(v):
             q, s = v[:-1], v[-1]

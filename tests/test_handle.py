@@ -187,3 +187,20 @@ def test_the_shipped_example_and_its_handle_height_sweep_are_valid():
     sweep = load_sweep(str(models.joinpath("sweeps", "handle-height.yaml")))
     heights = [sorted({ld.handle for ld in p.scenario.loads}) for p in sweep.points]
     assert heights == [[pytest.approx(h)] for h in (0.8, 0.9, 1.0, 1.1, 1.2, 1.3)]
+
+
+def test_statics_holds_the_hands_at_the_handle():
+    """650 N at a 1.0 m handle: no standing posture with the hands on the handle balances it (measured: the
+    statics allow 2.44 x 250 = 610 N there), while with the hands free to go anywhere (the control) one does (706
+    N); the best posture found has both hands at the handle's height and x."""
+    from pipeline.kinematics import Kinematics
+    from pipeline.statics import scenario_balance
+
+    held = _push_at_handle(force=-650.0)
+    free = replace(held, loads=tuple(replace(ld, handle=None, handle_name="") for ld in held.loads))
+    at_handle, anywhere = scenario_balance(held), scenario_balance(free)
+    assert at_handle.zmp_margin_m < 0.0 < anywhere.zmp_margin_m
+    kin = Kinematics(held.body())
+    pos = kin.evaluate(at_handle.posture[None], points=np.array([kin.index[p] for p in ("r_hand", "l_hand")])).pos[0]
+    np.testing.assert_allclose(pos[:, 1], 1.0, atol=1e-6)
+    assert abs(pos[0, 0] - pos[1, 0]) < 1e-6
