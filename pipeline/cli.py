@@ -47,7 +47,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from pipeline.scenario import builtin_names, describe_loads, load_scenario
+    from pipeline.scenario import builtin_names, describe_loads, example_paths, load_scenario
 
     print(f"{'name':<12} {'loads':<34} {'slope':>6} {'stages':>6} {'total s':>8}")
     for name in builtin_names():
@@ -55,6 +55,11 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         loads = describe_loads(sc.loads)
         total = "free" if sc.total_time is None else f"{sc.total_time:g}"
         print(f"{name:<12} {loads:<34} {sc.slope:6.2f} {len(sc.pattern):6d} {total:>8}")
+    examples = example_paths()
+    if examples:
+        print("\nexamples (gaitzmp run PATH):")
+    for path in examples:
+        print(f"{path}\n    {describe_loads(load_scenario(str(path)).loads)}")
     return EXIT_OK
 
 

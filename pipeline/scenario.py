@@ -136,6 +136,14 @@ def builtin_names() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
 
 
+def example_paths() -> list[Path]:
+    """The example scenarios shipped beside the built-ins (``models/examples/*.yaml``), run by their path."""
+    folder = resources.files("models").joinpath("examples")
+    if not folder.is_dir():
+        return []
+    return sorted(Path(str(p)) for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
 def scenario_path(name_or_path: str) -> Path:
     """A built-in scenario name or a path to a YAML file."""
     candidate = Path(name_or_path)

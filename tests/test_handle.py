@@ -204,3 +204,15 @@ def test_statics_holds_the_hands_at_the_handle():
     pos = kin.evaluate(at_handle.posture[None], points=np.array([kin.index[p] for p in ("r_hand", "l_hand")])).pos[0]
     np.testing.assert_allclose(pos[:, 1], 1.0, atol=1e-6)
     assert abs(pos[0, 0] - pos[1, 0]) < 1e-6
+
+
+def test_gaitzmp_scenarios_lists_the_shipped_examples_with_their_paths(capsys):
+    """The example is not a built-in (no name to run it by): ``gaitzmp scenarios`` gives its path and loads."""
+    from pipeline.cli import main
+    from pipeline.scenario import builtin_names
+
+    assert "push-250-handle" not in builtin_names()
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "examples (gaitzmp run PATH):" in out and "push-250-handle.yaml" in out
+    assert "on a handle 1 m high" in out
