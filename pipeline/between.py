@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.formulation.handle import handles
 from pipeline.formulation.options import Options
+from pipeline.zmp import handle_groups
 
 #: Grid of the between-samples check [s].
 DENSE_STEP_S = 0.001
@@ -50,7 +50,7 @@ def between_samples(problem, ev, step: float = DENSE_STEP_S) -> dict[str, float]
                default=0.0)
     depth = max((-pts.pos[k, col[p], 1] for k, j in enumerate(stage) for p in problem.stages[j].free), default=0.0)
     grip = 0.0
-    for h, held in handles(problem.scenario).values():
+    for h, held in handle_groups(problem.scenario.loads).values():
         at = kin.evaluate(q, points=np.array([kin.index[p] for p in held])).pos          # (n, K, 2)
         grip = max(grip, float(np.abs(at[:, :, 1] - h).max()), float(np.abs(at[:, :, 0] - at[:, :1, 0]).max()))
     with np.errstate(divide="ignore", invalid="ignore"):

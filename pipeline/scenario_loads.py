@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pipeline.body import MASS_RANGE_KG, ROOT_POINT, Body
 from pipeline.schema import Reader, check_name
-from pipeline.zmp import AppliedLoad
+from pipeline.zmp import AppliedLoad, handle_groups
 
 #: Largest ``clear_of_trunk`` of a carried object [m] (about an arm's length).
 MAX_CLEAR_OF_TRUNK_M = 0.6
@@ -37,9 +37,9 @@ def parse_loads(r: Reader, items: object, body: Body) -> tuple[AppliedLoad, ...]
             given = isinstance(item, dict) and "name" in item
             raise r.fail(f"loads[{i}].name", f"expected a name no other object has, got {shares[0].object}"
                          + ("" if given else " (its default name: give it a name)"))
+        held = {p for _, points in handle_groups(loads).values() for p in points}
         for ld in shares:
-            other = next((k for k, o in enumerate(loads) if o.handle is not None and o.point == ld.point), None)
-            if ld.handle is not None and other is not None:
+            if ld.handle is not None and ld.point in held:
                 raise r.fail(f"loads[{i}].handle", f"{ld.point} already holds the handle of another load; expected "
                              "each point on one handle at most")
         loads.extend(shares)
@@ -49,21 +49,17 @@ def parse_loads(r: Reader, items: object, body: Body) -> tuple[AppliedLoad, ...]
 def check_handle_targets(r: Reader, loads: tuple[AppliedLoad, ...], boundary) -> None:
     """No boundary target on a handle's height (the handle holds it: a second row, or a height no motion
     meets) nor on the x of a handle's points but its first (they are at the first's x)."""
-    first: dict[str, str] = {}
-    for ld in loads:
-        if ld.handle is not None:
-            first.setdefault(ld.handle_name, ld.point)
-    held = {ld.point: ld for ld in loads if ld.handle is not None}
+    held = {p: (height, points[0]) for height, points in handle_groups(loads).values() for p in points}
     for i, bc in enumerate(boundary):
-        ld = held.get(bc.point)
-        if ld is None:
+        if bc.point not in held:
             continue
+        height, first = held[bc.point]
         if bc.y is not None:
-            raise r.fail(f"boundary[{i}].y", f"{bc.point} holds a handle {ld.handle:g} m high, which sets its "
+            raise r.fail(f"boundary[{i}].y", f"{bc.point} holds a handle {height:g} m high, which sets its "
                          "height; expected no y target for it")
-        if bc.x is not None and first[ld.handle_name] != bc.point:
-            raise r.fail(f"boundary[{i}].x", f"{bc.point} holds a handle with {first[ld.handle_name]}, at its x; "
-                         f"expected an x target on {first[ld.handle_name]} instead")
+        if bc.x is not None and first != bc.point:
+            raise r.fail(f"boundary[{i}].x", f"{bc.point} holds a handle with {first}, at its x; "
+                         f"expected an x target on {first} instead")
 
 
 def _handle(r: Reader, value: object, field: str, points: tuple[str, ...], body: Body) -> float:

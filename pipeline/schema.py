@@ -174,6 +174,8 @@ def describe(value: Any) -> str:
     if len(text) > 40:
         text = text[:37] + "..."
     return f"{type(value).__name__} {text}"
+
+
 #: A name (a scenario's, a sweep's) is an identifier, never a path: it names the default output directory.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}")
 
@@ -186,5 +188,3 @@ def check_name(r: Reader, value: object, field: str, names: str = "the output di
         raise r.fail(field, f"expected a name of letters, digits, '.', '_' and '-' (at most 128, not starting "
                      f"with a dot; it names {names}), got {shown}")
     return value
-
-

@@ -43,7 +43,7 @@ from scipy.optimize import minimize
 from pipeline.body import STANDARD_GRAVITY, Body
 from pipeline.formulation.options import options_from
 from pipeline.kinematics import Kinematics
-from pipeline.zmp import ZMPModel, gravity_vector
+from pipeline.zmp import ZMPModel, gravity_vector, handle_groups
 
 #: The stance foot of the static posture (left; the body is symmetric) and the free one.
 STANCE, SWING = "l", "r"
@@ -170,9 +170,7 @@ class _Posture:
         self.slope = float(np.arctan2(-gravity[0], -gravity[1]))
         feet = {f"{STANCE}_heel", f"{STANCE}_toe", f"{SWING}_heel", f"{SWING}_toe", f"{STANCE}_ankle"}
         #: a handle's points at its height and at its first point's x (``loads[i].handle``): (point, height, first)
-        first = {}
-        self.grips = [(ld.point, ld.handle, first.setdefault(ld.handle_name, ld.point))
-                      for ld in loads if ld.handle is not None]
+        self.grips = [(p, height, points[0]) for height, points in handle_groups(loads).values() for p in points]
         named = sorted(feet | {p for p, _, _ in self.grips})
         self.rows = np.array([self.kin.index[p] for p in named])
         self.slot = {p: i for i, p in enumerate(named)}

@@ -218,6 +218,16 @@ def carried_objects(loads) -> dict[str, list[AppliedLoad]]:
     return objects
 
 
+def handle_groups(loads) -> dict[str, tuple[float, list[str]]]:
+    """The handles among ``loads``: each handle's name -> (its height [m], the points holding it, in load order;
+    the first is the one the others keep their x with, ``pipeline.formulation.handle``)."""
+    handles: dict[str, tuple[float, list[str]]] = {}
+    for ld in loads:
+        if ld.handle is not None:
+            handles.setdefault(ld.handle_name, (ld.handle, []))[1].append(ld.point)
+    return handles
+
+
 def weights_of(loads, gravity, objects=None) -> tuple[AppliedLoad, ...]:
     """The loads with every carried object (or those named in ``objects``) replaced by its weight, a constant
     force ``m_o g`` at each holding point: the force model of a carried object (what it was before issue 15),

@@ -20,19 +20,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pipeline.formulation.term import Term, TermValue, register
+from pipeline.zmp import handle_groups
 
 if TYPE_CHECKING:
     from pipeline.formulation.evaluation import Evaluation
     from pipeline.scenario import Scenario
-
-
-def handles(scenario: Scenario) -> dict[str, tuple[float, list[str]]]:
-    """Each handle's height [m] and the points holding it, in load order: name -> (height, points)."""
-    out: dict[str, tuple[float, list[str]]] = {}
-    for ld in scenario.loads:
-        if ld.handle is not None:
-            out.setdefault(ld.handle_name, (ld.handle, []))[1].append(ld.point)
-    return out
 
 
 @register
@@ -45,11 +37,11 @@ class HandleGrip(Term):
 
     @classmethod
     def applies(cls, problem) -> bool:
-        return bool(handles(problem.scenario))
+        return bool(handle_groups(problem.scenario.loads))
 
     @classmethod
     def named_points(cls, scenario: Scenario) -> set[str]:
-        return {p for _, points in handles(scenario).values() for p in points}
+        return {p for _, points in handle_groups(scenario.loads).values() for p in points}
 
     @cached_property
     def _layout(self) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, float | str]]]:
@@ -57,7 +49,7 @@ class HandleGrip(Term):
         point, height)`` or ``("x", point, first point)``), the blocks in that order, each over every instant."""
         instants = np.flatnonzero(~self.problem.samples.repeat)
         blocks: list[tuple[str, str, float | str]] = []
-        for height, points in handles(self.problem.scenario).values():
+        for height, points in handle_groups(self.problem.scenario.loads).values():
             blocks += [("y", p, height) for p in points]
             blocks += [("x", p, points[0]) for p in points[1:]]
         return np.tile(instants, len(blocks)), instants, blocks
