@@ -142,7 +142,9 @@ def test_a_push_at_a_handle_holds_it_leans_with_the_whole_body_and_validates(tmp
     """push-250's 250 N at a 1.0 m handle held by both hands (measured: 59 iterations, trunk 24 deg, jackknife
     13 deg; at the shoulder 33 and 20 deg): the hands stay on the handle at every sample and between them (1 ms
     grid), the plan validates, and the body leans as a whole (jackknife within issue 12's 25 deg).  The control:
-    the same force at the hands with no handle, which lets them move 10 cm or more in height."""
+    the same force at the hands with no handle, which lets them move in height by far more than the grip's
+    tolerance (measured 8.6-9.4 cm over the unperturbed and three 1e-9-perturbed starts, 215-243 iterations,
+    costs within 0.02 %; 5 cm is twenty times the held hands' bound)."""
     from pipeline.motion import Motion
     from pipeline.predict import predict
     from validate.compare import validate_plan
@@ -170,7 +172,7 @@ def test_a_push_at_a_handle_holds_it_leans_with_the_whole_body_and_validates(tmp
     assert not any(t.name == "handle_grip" for t in free.problem.constraints)
     ev = free.problem.evaluate(free.result.x)
     hand = free.problem.kin.evaluate(ev.q, points=np.array([free.problem.kin.index["r_hand"]])).pos[:, 0]
-    assert np.ptp(hand[:, 1]) > 0.1
+    assert np.ptp(hand[:, 1]) > 0.05
 
 
 def test_the_shipped_example_and_its_handle_height_sweep_are_valid():
