@@ -1,4 +1,4 @@
-"""Shared fixtures: the default body, its kinematics, random states."""
+"""Shared fixtures: the default body, its kinematics, random states; ``--perturb-starts SEED``."""
 
 from __future__ import annotations
 
@@ -12,6 +12,40 @@ import pytest  # noqa: E402
 from pipeline.body import load_body  # noqa: E402
 from pipeline.kinematics import Kinematics  # noqa: E402
 from pipeline.scenario import default_scenario  # noqa: E402
+
+#: Relative size of the ``--perturb-starts`` noise (that of ``tests/test_robustness.py``: another machine's rounding).
+PERTURBATION = 1e-9
+
+
+def pytest_addoption(parser):
+    parser.addoption("--perturb-starts", type=int, default=None, metavar="SEED",
+                     help="start every prediction from the generic guess perturbed by relative noise of 1e-9 "
+                          "(seeded), as another CPU's or BLAS kernel's rounding would: a verdict that flips "
+                          "is a test that hinges on rounding")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def perturbed_starts(request):
+    """With ``--perturb-starts SEED``, every ``predict`` from the generic guess that names no perturbation of
+    its own gets ``(PERTURBATION, SEED)`` (in this process: sweeps on a Dask cluster are not reached)."""
+    seed = request.config.getoption("--perturb-starts")
+    if seed is None:
+        yield
+        return
+    import pipeline.predict as predict_module
+
+    plain = predict_module._predict
+
+    def perturbed(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s):
+        if perturbation is None and start is None:
+            perturbation = (PERTURBATION, seed)
+        return plain(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s)
+
+    predict_module._predict = perturbed
+    try:
+        yield
+    finally:
+        predict_module._predict = plain
 
 
 @pytest.fixture(scope="session")
