@@ -55,6 +55,23 @@ def test_zip_runs_the_axes_side_by_side_and_ranges_are_inclusive_without_drift(t
     assert sweep.name == "sweep"                                    # the file's stem when no name is given
 
 
+def test_every_shipped_sweep_expands_to_valid_scenarios():
+    """Each file of ``models/sweeps`` loads (every point a full scenario through the schema): the push force
+    0-600 N, the handle height 0.8-1.3 m, the slope -0.2 to 0.5 rad on climb-0.5's steps, the body's mass x
+    height grid on push-250 (3 x 3, last axis fastest)."""
+    from importlib import resources
+
+    sweeps = resources.files("models").joinpath("sweeps")
+    loaded = {f.name: load_sweep(str(f)) for f in sweeps.iterdir() if f.name.endswith(".yaml")}
+    assert {"push-force.yaml", "handle-height.yaml", "slope.yaml", "body.yaml"} <= set(loaded)
+    assert all(len(sweep.points) >= 2 for sweep in loaded.values())
+    slopes = [p.scenario.slope for p in loaded["slope.yaml"].points]
+    assert slopes == [pytest.approx(a) for a in (-0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5)]
+    assert {p.scenario.name.rsplit("-", 1)[0] for p in loaded["slope.yaml"].points} == {"slope"}
+    bodies = [(p.scenario.mass, p.scenario.height) for p in loaded["body.yaml"].points]
+    assert bodies == [(m, h) for m in (60.0, 80.0, 100.0) for h in (1.6, 1.75, 1.9)]
+
+
 def test_a_missing_mapping_is_created_and_list_items_are_reached(tmp_path):
     sweep = load_sweep(sweep_file(tmp_path, {"axes": {"ground.friction": [0.6], "boundary[1].x": [1.1]}}))
     sc = sweep.points[0].scenario
