@@ -15,19 +15,23 @@ from pipeline.scenario import default_scenario  # noqa: E402
 
 #: Relative size of the ``--perturb-starts`` noise (that of ``tests/test_robustness.py``: another machine's rounding).
 PERTURBATION = 1e-9
+#: Added to ``--perturb-starts``'s seed, so that it never meets ``tests/test_robustness.py``'s own seeds (0-4): there
+#: a perturbed solve is compared with the unperturbed one, which must stay another start.
+SEED_OFFSET = 1000
 
 
 def pytest_addoption(parser):
     parser.addoption("--perturb-starts", type=int, default=None, metavar="SEED",
-                     help="start every prediction from the generic guess perturbed by relative noise of 1e-9 "
-                          "(seeded), as another CPU's or BLAS kernel's rounding would: a verdict that flips "
-                          "is a test that hinges on rounding")
+                     help="start each prediction of the test process from its generic guess perturbed by "
+                          "relative noise of 1e-9 (seeded with 1000 + SEED), standing in for another CPU's or "
+                          "BLAS kernel's rounding: a verdict that flips is a test that hinges on rounding")
 
 
 @pytest.fixture(scope="session", autouse=True)
 def perturbed_starts(request):
-    """With ``--perturb-starts SEED``, every ``predict`` from the generic guess that names no perturbation of
-    its own gets ``(PERTURBATION, SEED)`` (in this process: sweeps on a Dask cluster are not reached)."""
+    """With ``--perturb-starts SEED``, every ``predict`` in this process from the generic guess that names no
+    perturbation and no warm start of its own gets ``(PERTURBATION, SEED_OFFSET + SEED)`` (command-line
+    subprocesses, sweeps on Dask workers and direct ``solve`` calls are not reached)."""
     seed = request.config.getoption("--perturb-starts")
     if seed is None:
         yield
@@ -38,7 +42,7 @@ def perturbed_starts(request):
 
     def perturbed(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s):
         if perturbation is None and start is None:
-            perturbation = (PERTURBATION, seed)
+            perturbation = (PERTURBATION, SEED_OFFSET + seed)
         return plain(scenario, backend, max_iterations, log, gradient_check, perturbation, start, time_limit_s)
 
     predict_module._predict = perturbed

@@ -56,18 +56,24 @@ def test_zip_runs_the_axes_side_by_side_and_ranges_are_inclusive_without_drift(t
 
 
 def test_every_shipped_sweep_expands_to_valid_scenarios():
-    """Each file of ``models/sweeps`` loads (every point a full scenario through the schema): the push force
-    0-600 N, the handle height 0.8-1.3 m, the slope -0.2 to 0.5 rad on climb-0.5's steps, the body's mass x
-    height grid on push-250 (3 x 3, last axis fastest)."""
+    """Each file of ``models/sweeps`` loads (every point a full scenario through the schema; the handle height's
+    grid is checked in ``tests/test_handle.py``): the push force 0 to 600 N, the slope -0.2 to 0.5 rad on
+    climb-0.5's steps, the body's mass x height grid on push-250's 250 N (3 x 3, last axis fastest)."""
     from importlib import resources
+
+    from pipeline.scenario import load_scenario
 
     sweeps = resources.files("models").joinpath("sweeps")
     loaded = {f.name: load_sweep(str(f)) for f in sweeps.iterdir() if f.name.endswith(".yaml")}
     assert {"push-force.yaml", "handle-height.yaml", "slope.yaml", "body.yaml"} <= set(loaded)
     assert all(len(sweep.points) >= 2 for sweep in loaded.values())
+    forces = [p.scenario.loads[0].force[0] for p in loaded["push-force.yaml"].points]
+    assert forces == [pytest.approx(-f) for f in range(0, 700, 100)]
     slopes = [p.scenario.slope for p in loaded["slope.yaml"].points]
     assert slopes == [pytest.approx(a) for a in (-0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5)]
-    assert {p.scenario.name.rsplit("-", 1)[0] for p in loaded["slope.yaml"].points} == {"slope"}
+    assert loaded["slope.yaml"].base.endswith("climb-0.5.yaml") and loaded["body.yaml"].base.endswith("push-250.yaml")
+    assert {p.scenario.pattern for p in loaded["slope.yaml"].points} == {load_scenario("climb-0.5").pattern}
+    assert {ld.force for p in loaded["body.yaml"].points for ld in p.scenario.loads} == {(-250.0, 0.0)}
     bodies = [(p.scenario.mass, p.scenario.height) for p in loaded["body.yaml"].points]
     assert bodies == [(m, h) for m in (60.0, 80.0, 100.0) for h in (1.6, 1.75, 1.9)]
 
