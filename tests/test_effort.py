@@ -70,7 +70,7 @@ def test_effort_lowers_the_walks_torques_and_frees_its_knees():
 
 
 #: Built-ins whose peak hip, knee or ankle torque the cost alone does not keep within 3 N m/kg, and why.
-OVER_STRENGTH = {"push-500": "hip/knee/ankle 3.0/2.8/4.3 N m/kg, 1.6-1.8 body weights on the trailing toe in "
+OVER_STRENGTH = {"push-500": "hip/knee/ankle 2.9/2.8/4.2 N m/kg, 1.6-1.8 body weights on the trailing toe in "
                              "the first half of each double support; strength_limit: 1.0 finds one within 3.0 (README)"}
 
 
@@ -114,7 +114,8 @@ PUSH_TARGETS = {"trunk_lean_max": (60.0, "max"), "jackknife_max": (25.0, "max"),
 PUSH_MISSES = {
     **{("push-500", f): "trunk 88 deg, jackknife 74 deg, hip at its limit: standing with the trunk at 60 deg and "
                         "the legs at the ankle's 40 deg limit puts the static ZMP only 11 cm ahead of the heel, "
-                        "and a step sweeps the legs +-15 deg about their mean" for f in PUSH_TARGETS},
+                        "and the stance ankle comes within 2.6 deg of that limit in every single support from "
+                        "250 N on (README, Sweeps)" for f in PUSH_TARGETS},
 }
 
 
