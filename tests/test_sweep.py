@@ -369,6 +369,26 @@ def _worker_environment():
 
 
 @pytest.mark.slow
+def test_closing_the_local_cluster_mutes_dask_s_own_shutdown_logs_in_its_processes():
+    """A Ctrl-C sweep once printed a worker's "Failed to communicate with scheduler during heartbeat" traceback
+    (the cluster's shutdown racing a heartbeat): before the local cluster is closed, its workers' and nannies'
+    (these live in this process) ``distributed`` loggers go to CRITICAL (the control: ERROR or lower before, which
+    shows errors), and this process's level is given back after the close."""
+    import logging
+
+    from pipeline.app.sweep import _client, _mute_shutdown
+
+    here = logging.getLogger("distributed")
+    with _client(None, None, 1) as client:
+        probe = logging.getLogger("distributed.worker").getEffectiveLevel      # a bound method pickles by name
+        before = list(client.run(probe).values()) + list(client.run(probe, nanny=True).values())
+        previous = _mute_shutdown(client)
+        after = list(client.run(probe).values()) + list(client.run(probe, nanny=True).values())
+        here.setLevel(previous)             # as before this test's own call: the close mutes and restores again
+    assert len(before) == 2 and max(before) <= logging.ERROR and after == [logging.CRITICAL, logging.CRITICAL]
+    assert previous < logging.CRITICAL and here.level == previous        # given back as it was before the mute
+
+
 def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch):
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
     unset.  (A nanny sets its variables in its own process too, so

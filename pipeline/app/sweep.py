@@ -410,10 +410,50 @@ def _client(scheduler, scheduler_file, workers):
     try:
         yield client
     finally:
+        level = _mute_shutdown(client) if cluster is not None else None
         for closable in (client, cluster):
             if closable is not None:
                 with contextlib.suppress(Exception):
                     closable.close()
+        if level is not None:
+            logging.getLogger("distributed").setLevel(level)    # this process's Dask logs as they were
+
+
+#: How long closing the local cluster waits for its processes to mute Dask's logs [s].
+MUTE_TIMEOUT_S = 5.0
+
+
+def _mute_distributed_logs() -> None:
+    """Raise Dask's loggers to CRITICAL in this process (run in each worker and nanny before they close)."""
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+def _mute_shutdown(client) -> int:
+    """Before the local cluster this command started is closed: mute Dask's own logs in its processes and here.
+
+    Closing it (at the end, or after a Ctrl-C with a point still in its solve) races the workers' heartbeats
+    against the scheduler's shutdown, and a worker whose heartbeat meets the closed stream logged "Failed to
+    communicate with scheduler during heartbeat" with a traceback on the command's stderr (seen once in a loaded
+    test run).  The sweep's own outcome is already recorded then; what Dask says about its shutdown is not the
+    user's.  Bounded by ``MUTE_TIMEOUT_S``: a worker that does not answer is closed all the same.  Returns this
+    process's previous level of the ``distributed`` logger (restored once the cluster is closed).
+    """
+    import logging
+    import threading
+
+    def mute() -> None:
+        for nanny in (False, True):
+            with contextlib.suppress(Exception):
+                client.run(_mute_distributed_logs, nanny=nanny, on_error="ignore")
+
+    level = logging.getLogger("distributed").level     # first: a local cluster's nannies live in this process
+    worker = threading.Thread(target=mute, daemon=True)
+    worker.start()
+    worker.join(MUTE_TIMEOUT_S)
+    _mute_distributed_logs()
+    return level
 
 
 def _ignore_sigint():
