@@ -376,13 +376,13 @@ def test_closing_the_local_cluster_mutes_dask_s_own_shutdown_logs_in_its_process
     shows errors), and this process's level is given back after the close."""
     import logging
 
-    from pipeline.app.sweep import _client, _mute_shutdown
+    from pipeline.app.cluster import dask_client, mute_shutdown
 
     here = logging.getLogger("distributed")
-    with _client(None, None, 1) as client:
+    with dask_client(None, None, 1) as client:
         probe = logging.getLogger("distributed.worker").getEffectiveLevel      # a bound method pickles by name
         before = list(client.run(probe).values()) + list(client.run(probe, nanny=True).values())
-        previous = _mute_shutdown(client)
+        previous = mute_shutdown(client)
         after = list(client.run(probe).values()) + list(client.run(probe, nanny=True).values())
         here.setLevel(previous)             # as before this test's own call: the close mutes and restores again
     assert len(before) == 2 and max(before) <= logging.ERROR and after == [logging.CRITICAL, logging.CRITICAL]
@@ -393,7 +393,7 @@ def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch)
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
     unset.  (A nanny sets its variables in its own process too, so
     an earlier default cluster in this test session left it here: removed first, or the workers inherit it.)"""
-    from pipeline.app.sweep import _client
+    from pipeline.app.cluster import dask_client
 
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     for key in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "PYTHONHASHSEED"):
@@ -401,7 +401,7 @@ def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch)
             monkeypatch.setenv(key, os.environ[key])
         else:
             monkeypatch.delenv(key, raising=False)
-    with _client(None, None, 1) as client:
+    with dask_client(None, None, 1) as client:
         env = client.submit(_worker_environment, pure=False).result()
     assert env["MALLOC_TRIM_THRESHOLD_"] is None
 

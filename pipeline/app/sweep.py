@@ -6,7 +6,7 @@ its row of the tables and the key that recognises it (``point_key``: a hash of
 its full scenario and of the options that change its result).  The command
 (``gaitzmp sweep``) runs the points on a ``dask.distributed`` cluster: by
 default a ``LocalCluster`` of one single-threaded worker process per core,
-started and closed here; or an existing scheduler.  Each point limits BLAS to
+started and closed here (``pipeline.app.cluster``); or an existing scheduler.  Each point limits BLAS to
 one thread in its worker (``threadpoolctl``), so that two points do not fight
 over the cores.
 
@@ -23,17 +23,16 @@ at the end (``validate.report.sweep_figure``).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import signal
 import socket
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pipeline.app.cluster import dask_client
 from pipeline.app.sweepfile import Point, Sweep, point_key
 from pipeline.app.sweeptable import summary_row, validation_row, write_tables
 from pipeline.atomic import atomic_write_json
@@ -44,19 +43,6 @@ FINISHED = ("converged", "infeasible", "iteration_limit", "failed", "timeout", "
 NOT_RUN = "not run"
 #: How often the command looks at the running points [s] (progress and Ctrl-C).
 POLL_S = 0.2
-#: The local cluster's settings: a point whose worker dies is retried once (the scheduler counts the deaths
-#: of the workers running it); no statistical profiler in the workers (its stack sampling, every 10 ms, took
-#: the GIL from the solve: a point's optimization ran 1.6 x slower in a worker than in a plain process); and
-#: glibc's malloc left to tune itself: Dask's nannies set ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers, which
-#: fixes the mmap threshold at 128 KiB, so that every array of a solve's derivatives above it (most of them) is
-#: mapped and unmapped on every evaluation: push-250's solve took 3.2-3.35 s in a worker against 2.4-2.6 s
-#: without it (2.24 s in a plain process).
-LOCAL_CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.worker.profile.enabled": False,
-                        "distributed.worker.memory.monitor-interval": "1s",
-                        "distributed.admin.system-monitor.interval": "2s", "distributed.admin.tick.interval": "200ms",
-                        "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-
-
 @dataclass(frozen=True)
 class SweepOptions:
     """What a sweep does at each point; ``result_options`` are the ones that change a point's result."""
@@ -344,7 +330,7 @@ def _on_dask(queue, task_for, finished, solved, state, report, scheduler, schedu
     """Keep as many points in flight as the cluster has threads, until none is left."""
     from distributed import KilledWorker
 
-    with _client(scheduler, scheduler_file, workers) as client:
+    with dask_client(scheduler, scheduler_file, workers) as client:
         running: dict = {}                                     # future -> point
         done: list[Point] = []
         try:
@@ -379,87 +365,3 @@ def _on_dask(queue, task_for, finished, solved, state, report, scheduler, schedu
 
 def _lost_row(point: Point, message: str, status: str = "lost") -> dict:
     return {**_base_row(point, point.directory), "status": status, "error": " ".join(message.split())}
-
-
-@contextlib.contextmanager
-def _client(scheduler, scheduler_file, workers):
-    """A Dask client on an existing scheduler, or on a LocalCluster started here; both closed on exit.
-
-    The local cluster has ``workers`` single-threaded worker processes [Dask's
-    count of the cores this process may use, ``dask.system.CPU_COUNT``].
-    """
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
-
-    cluster = None
-    if not (scheduler or scheduler_file):
-        # the worker processes start with SIGINT ignored (and keep it so: Python and asyncio install no handler of
-        # their own then), so that a Ctrl-C at the terminal reaches this process alone, which closes them
-        previous = _ignore_sigint()
-        try:
-            with dask.config.set(LOCAL_CLUSTER_CONFIG):
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
-        finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
-    client = Client(cluster) if cluster is not None else Client(address=scheduler, scheduler_file=scheduler_file,
-                                                                 timeout="30s")
-    try:
-        yield client
-    finally:
-        level = _mute_shutdown(client) if cluster is not None else None
-        for closable in (client, cluster):
-            if closable is not None:
-                with contextlib.suppress(Exception):
-                    closable.close()
-        if level is not None:
-            logging.getLogger("distributed").setLevel(level)    # this process's Dask logs as they were
-
-
-#: How long closing the local cluster waits for its processes to mute Dask's logs [s].
-MUTE_TIMEOUT_S = 5.0
-
-
-def _mute_distributed_logs() -> None:
-    """Raise Dask's loggers to CRITICAL in this process (run in each worker and nanny before they close)."""
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
-
-
-def _mute_shutdown(client) -> int:
-    """Before the local cluster this command started is closed: mute Dask's own logs in its processes and here.
-
-    Closing it (at the end, or after a Ctrl-C with a point still in its solve) races the workers' heartbeats
-    against the scheduler's shutdown, and a worker whose heartbeat meets the closed stream logged "Failed to
-    communicate with scheduler during heartbeat" with a traceback on the command's stderr (seen once in a loaded
-    test run).  The sweep's own outcome is already recorded then; what Dask says about its shutdown is not the
-    user's.  Bounded by ``MUTE_TIMEOUT_S``: a worker that does not answer is closed all the same.  Returns this
-    process's previous level of the ``distributed`` logger (restored once the cluster is closed).
-    """
-    import logging
-    import threading
-
-    def mute() -> None:
-        for nanny in (False, True):
-            with contextlib.suppress(Exception):
-                client.run(_mute_distributed_logs, nanny=nanny, on_error="ignore")
-
-    level = logging.getLogger("distributed").level     # first: a local cluster's nannies live in this process
-    worker = threading.Thread(target=mute, daemon=True)
-    worker.start()
-    worker.join(MUTE_TIMEOUT_S)
-    _mute_distributed_logs()
-    return level
-
-
-def _ignore_sigint():
-    """Ignore SIGINT (in the main thread only); the previous handler, or None."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.signal(signal.SIGINT, signal.SIG_IGN)
