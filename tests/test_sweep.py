@@ -389,6 +389,7 @@ def test_closing_the_local_cluster_mutes_dask_s_own_shutdown_logs_in_its_process
     assert previous < logging.CRITICAL and here.level == previous        # given back as it was before the mute
 
 
+@pytest.mark.slow
 def test_the_local_cluster_s_workers_keep_glibc_s_own_malloc_tuning(monkeypatch):
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 (a solve 1.3 x slower, README "Sweeps"); ours leave it
     unset.  (A nanny sets its variables in its own process too, so

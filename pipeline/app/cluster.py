@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import signal
+import threading
 
 #: The local cluster's settings: a point whose worker dies is retried once (the scheduler counts the deaths
 #: of the workers running it); no statistical profiler in the workers (its stack sampling, every 10 ms, took
@@ -70,8 +71,6 @@ def mute_shutdown(client) -> int:
     closes: its shutdown (at the end, or after a Ctrl-C with a point mid-solve) once raced a worker's heartbeat,
     which printed "Failed to communicate with scheduler" with a traceback on the command's stderr, after the
     sweep's outcome was recorded.  Waits at most ``MUTE_TIMEOUT_S``; returns this process's previous level."""
-    import threading
-
     def mute() -> None:
         for nanny in (False, True):
             with contextlib.suppress(Exception):
@@ -87,8 +86,6 @@ def mute_shutdown(client) -> int:
 
 def _ignore_sigint():
     """Ignore SIGINT (in the main thread only); the previous handler, or None."""
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         return None
     return signal.signal(signal.SIGINT, signal.SIG_IGN)
