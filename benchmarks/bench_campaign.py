@@ -15,6 +15,10 @@ failed checks; a scenario the loader refuses or a solve that raises is an
 ``error`` row, and the campaign goes on), then the count of each verdict per
 kind.
 
+``--perturb SEED`` solves each scenario again from its guess perturbed by
+1e-9 (relative, seeded: another machine's rounding, as test_robustness) and
+prints whether the verdict is the same and how far apart the two costs are
+(the same motion: within 0.5 %), then the count of verdict changes.
 ``--only walk-rest,pickup`` draws those kinds alone; ``--standing-ends``
 starts and ends the tasks at rest on standing stages (``LST``);
 ``--no-strength-limit`` carries the boxes without the strength limit (as a
@@ -128,6 +132,31 @@ def _verdict(row: dict) -> str:
     return "pass" if row["validation"] == "pass" else "replay fails"
 
 
+#: ``--perturb``: two converged solves reach the same motion when their costs are within this fraction (as
+#: test_robustness asks).
+SAME_COST_REL = 5e-3
+
+
+def _compare(name: str, row: dict, path: Path, args, work: Path) -> str:
+    """Solve the scenario again from the perturbed guess; print and return ``same``, ``other optimum`` or
+    ``verdict changed``."""
+    try:
+        again = run_point(load_scenario(str(path)), not args.no_validate, work, perturbation=(1e-9, args.perturb))
+    except Exception as exc:
+        print(f"{'':<22}   perturbed: error {type(exc).__name__}: {exc}", flush=True)
+        return "verdict changed"
+    if _verdict(again) != _verdict(row):
+        outcome = "verdict changed"
+    elif row["status"] == "converged" and abs(again["cost"] - row["cost"]) > SAME_COST_REL * abs(row["cost"]):
+        outcome = "other optimum"
+    else:
+        outcome = "same"
+    gap = 100 * (again["cost"] - row["cost"]) / max(abs(row["cost"]), 1e-12)
+    print(f"{'':<22}   perturbed: {again['status']:>15} {again['iterations']:>5d} {again['solve_s']:>8.1f}  "
+          f"{again['strategy']:<28} {again['validation']}  cost {gap:+.2f} %: {outcome}", flush=True)
+    return outcome
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1)
@@ -141,12 +170,15 @@ def main() -> None:
                         help="tasks at rest start and end on standing stages (LST ... RSS, LST)")
     parser.add_argument("--no-strength-limit", action="store_true",
                         help="carry the pickups' boxes without the strength limit (the default of a scenario)")
+    parser.add_argument("--perturb", type=int, metavar="SEED",
+                        help="solve each again from its guess perturbed by 1e-9 with this seed (docstring)")
     args = parser.parse_args()
     kinds = KINDS if not args.only else tuple(args.only.split(","))
     if not set(kinds) <= set(KINDS):
         parser.error(f"--only: expected kinds among {', '.join(KINDS)}, got {args.only}")
     rng = np.random.default_rng(args.seed)
     verdicts: dict = collections.defaultdict(collections.Counter)
+    changes: collections.Counter = collections.Counter()
     with tempfile.TemporaryDirectory() as tmp:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -171,7 +203,11 @@ def main() -> None:
                 for cause in row["diagnosis"]:
                     print(f"{'':<22}   diagnosis: {cause}", flush=True)
             verdicts[kind][_verdict(row)] += 1
+            if args.perturb is not None:
+                changes[_compare(doc["name"], row, path, args, work)] += 1
     print()
+    if args.perturb is not None:
+        print("perturbed starts: " + ", ".join(f"{v} {k}" for k, v in sorted(changes.items())))
     for kind in sorted(verdicts):
         print(f"{kind:<18} " + ", ".join(f"{v} {k}" for k, v in sorted(verdicts[kind].items())))
 

@@ -35,19 +35,22 @@ from pipeline.zmp import AppliedLoad
 from validate.mjcf import write_run
 
 
-def run_point(scenario, validate: bool, workdir: Path) -> dict:
-    """Optimize (and validate) one scenario; the figures of its row."""
+def run_point(scenario, validate: bool, workdir: Path, perturbation: tuple[float, int] | None = None) -> dict:
+    """Optimize (and validate) one scenario, from its generic guess perturbed by ``perturbation`` (relative size,
+    seed; ``predict``) if given, into ``workdir / name`` (``name + "-perturbed"`` then); the figures of its row."""
     t0 = time.perf_counter()
-    pred = predict(scenario)
+    pred = predict(scenario, perturbation=perturbation)
     solve_s = time.perf_counter() - t0
-    summary = write_run(pred, workdir / scenario.name)
+    out = workdir / (scenario.name + ("-perturbed" if perturbation else ""))
+    summary = write_run(pred, out)
     row = {"status": summary["status"], "iterations": summary["iterations"], "solve_s": solve_s,
-           "strategy": summary["strategy"]["name"], "validation": "-", "diagnosis": summary["diagnosis"]}
+           "strategy": summary["strategy"]["name"], "validation": "-", "diagnosis": summary["diagnosis"],
+           "cost": float(pred.result.cost)}
     if validate and summary["converged"]:
         from validate.compare import validate_plan
         from validate.plan import load_plan
 
-        validation = validate_plan(load_plan(workdir / scenario.name))
+        validation = validate_plan(load_plan(out))
         row["validation"] = "pass" if validation.passed else "FAIL " + ",".join(validation.failed())
     return row
 

@@ -254,7 +254,7 @@ def test_jacobian_matches_finite_differences(name, seed, body, kin):
     assert result.passed, str(result)
 
 
-@pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots"])
+@pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots", "formulation.strength"])
 def test_checker_rejects_a_sign_flipped_jacobian(name, body, kin):
     fun, jac, x0 = REGISTRY[name](np.random.default_rng(0), body, kin)
     result = check_jacobian(name, fun, lambda x: -jac(x), x0, rtol=RTOL)
