@@ -10,13 +10,12 @@ Never a stored solution.  The template
    from flat (a standing stage's rear foot) or lands flat (into a standing
    stage) does so flat, and a toe-only stage between two flat ones (the rear
    foot of ``LDS`` between ``RSS`` and ``LST``) raises the heel and lowers it;
-3. inclines the whole body (pelvis ahead of the feet, the trunk leaning
-   ``TRUNK_LEAN_RATIO`` times the legs) until the static ZMP, with the
-   applied loads and the slope, lies mid-support on average, then moves the
-   centre of mass so that the linear-inverted-pendulum ZMP
-   ``x_c - (h / g) x_c''`` follows a reference that runs through each
-   stage's support and passes, at every stage change, the one foot point the
-   two stages share;
+3. inclines the whole body (pelvis ahead of the feet, trunk leaning by the
+   same angle) until the static ZMP, with the applied loads and the slope,
+   lies mid-support on average, then moves the centre of mass so that the
+   linear-inverted-pendulum ZMP ``x_c - (h / g) x_c''`` follows a reference
+   that runs through each stage's support and passes, at every stage change,
+   the one foot point the two stages share;
 4. sets the pelvis as high as the stance legs reach, solves both legs (and
    both arms, for hand targets or a handle) by two-link inverse kinematics, swings the
    arms otherwise, each against its side's ankle's lead over the other (the
@@ -68,8 +67,8 @@ HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of
                                # ahead of a stance ankle; the trunk leans further on its own
 TRUNK_LEAN_RATIO = 1.25        # the trunk leans this many times the legs' incline (whole-body lean)
 LEGS_INCLINE_CAP = 0.9         # the legs incline at most this fraction of the ankle's dorsiflexion
-                               # limit from the ground normal (a flat stance foot), less a half step's
-                               # sweep; beyond, the trunk leans further on its own
+                               # limit from the ground normal (a flat stance foot); beyond, the trunk
+                               # leans further on its own
 FIT_SAMPLES_PER_SPAN = 12
 HANDS = ("r_hand", "l_hand")
 
@@ -264,15 +263,12 @@ class Template:
 
         The whole body leans, the trunk ``TRUNK_LEAN_RATIO`` times as much as
         the legs; a flat stance foot lets the legs incline only as far as the
-        ankle dorsiflects: ``LEGS_INCLINE_CAP`` of its limit, less the half
-        step's sweep ``atan(step / 2 / leg)`` by which a stance leg passes its
-        mean incline at the ends of a single support (README, "Human motion");
-        the trunk then leans further on its own.
+        ankle dorsiflects (``LEGS_INCLINE_CAP`` of its limit), the trunk then
+        leans further on its own.
         """
         body = self.body
         dorsiflexion = min(body.upper[body.coordinate_index(f"{side}_ankle")] for side in "rl")
-        sweep = float(np.arctan2(0.5 * abs(self.step), self.leg))
-        cap = max(LEGS_INCLINE_CAP * dorsiflexion - sweep, 0.0) if np.isfinite(dorsiflexion) else np.inf
+        cap = LEGS_INCLINE_CAP * dorsiflexion if np.isfinite(dorsiflexion) else np.inf
         return float(min(self.lean / TRUNK_LEAN_RATIO, cap))
 
     def _lean_offset(self) -> float:

@@ -105,14 +105,9 @@ class _Damping:
 #: one of two local optima of push-500 depending on the rounding (costs 0.842 and 0.883 over 7 starts);
 #: stopped at the strict level, all starts reach the same point (spread 1e-9).  Without any acceptable
 #: stop the same held, but a hopeless template ran to the iteration limit (push-5000: 500 iterations).
-#: Session 18 (the template's legs capped less a half step's sweep): stopped at 1e-4 (objective change 1e-6)
-#: the kinematic phase of push-500 ended within 3e-6 (relative cost) of one point from 13 starts, and the
-#: full phase from there reached one of two optima 1.8 % apart (9 and 4 starts); at 1e-5 (1e-7) within
-#: 1.3e-6 of a point 1e-5 lower, and all 7 starts reached one (costs within 0.12 %), the other built-ins one
-#: each from 4 starts, the walk in 77 iterations against 74 (README, "Human motion").
 ACCEPTABLE = {"acceptable_tol": 5e-2, "acceptable_iter": 5, "acceptable_constr_viol_tol": 5e-3,
               "acceptable_obj_change_tol": 1e-3}
-ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-5, "acceptable_obj_change_tol": 1e-7}
+ACCEPTABLE_STRICT = {**ACCEPTABLE, "acceptable_tol": 1e-4, "acceptable_obj_change_tol": 1e-6}
 
 
 #: IPOPT's gradient-based scaling divides each row (and the objective) whose largest gradient at the start

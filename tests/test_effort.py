@@ -70,8 +70,8 @@ def test_effort_lowers_the_walks_torques_and_frees_its_knees():
 
 
 #: Built-ins whose peak hip, knee or ankle torque the cost alone does not keep within 3 N m/kg, and why.
-OVER_STRENGTH = {"push-500": "hip/knee/ankle 2.7/2.3/3.7 N m/kg, up to 1.7 body weights on the trailing toe in "
-                             "a double support; strength_limit: 1.0 finds one within 3.0 (README)"}
+OVER_STRENGTH = {"push-500": "hip/knee/ankle 2.9/2.8/4.2 N m/kg, 1.6-1.8 body weights on the trailing toe in "
+                             "the first half of each double support; strength_limit: 1.0 finds one within 3.0 (README)"}
 
 
 @pytest.mark.parametrize("name", BUILTIN)
@@ -112,7 +112,7 @@ def test_strength_limit_holds_and_binds():
 PUSH_TARGETS = {"trunk_lean_max": (60.0, "max"), "jackknife_max": (25.0, "max"), "hip_flexion_margin": (10.0, "min")}
 #: What the model does not reach, measured, and why (README, "Human effort": the static table).
 PUSH_MISSES = {
-    **{("push-500", f): "trunk 88 deg, jackknife 77 deg, hip at its limit: standing with the trunk at 60 deg and "
+    **{("push-500", f): "trunk 88 deg, jackknife 74 deg, hip at its limit: standing with the trunk at 60 deg and "
                         "the legs at the ankle's 40 deg limit puts the static ZMP only 11 cm ahead of the heel, "
                         "and the stance ankle comes within 2.6 deg of that limit in every single support from "
                         "250 N on (README, Sweeps)" for f in PUSH_TARGETS},
