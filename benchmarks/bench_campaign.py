@@ -137,7 +137,7 @@ def _verdict(row: dict) -> str:
 SAME_COST_REL = 5e-3
 
 
-def _compare(name: str, row: dict, path: Path, args, work: Path) -> str:
+def _compare(row: dict, path: Path, args, work: Path) -> str:
     """Solve the scenario again from the perturbed guess; print and return ``same``, ``other optimum`` or
     ``verdict changed``."""
     try:
@@ -204,7 +204,7 @@ def main() -> None:
                     print(f"{'':<22}   diagnosis: {cause}", flush=True)
             verdicts[kind][_verdict(row)] += 1
             if args.perturb is not None:
-                changes[_compare(doc["name"], row, path, args, work)] += 1
+                changes[_compare(row, path, args, work)] += 1
     print()
     if args.perturb is not None:
         print("perturbed starts: " + ", ".join(f"{v} {k}" for k, v in sorted(changes.items())))
