@@ -2,12 +2,7 @@
 
 Each case builds ``(fun, jac, x0)`` at a random point; ``check_jacobian``
 (the same helper ``--check-gradients`` uses) must find a relative error of at
-most 1e-6.  Where a correct derivative's entry is strongly curved (a small gap
-between a double support's two points, a small normal reaction), the central
-difference's own O(h^2) error can pass 1e-6 at the default step: ``_checked``
-then compares again at a tenth of the step and passes only where the error
-fell at least ``CONVERGENCE`` times (a truncation error falls 100 times; a
-wrong derivative's does not fall) to within 1e-6.  A Jacobian that a module offers but that is missing here fails
+most 1e-6.  A Jacobian that a module offers but that is missing here fails
 ``test_registry_covers_every_jacobian``.
 """
 
@@ -27,19 +22,6 @@ from tests.conftest import random_state
 
 RTOL = 1e-6
 STATE = ("q", "qd", "qdd")
-#: ``_checked``: how many times the error must fall at a tenth of the step (h^2 truncation: 100 times).
-CONVERGENCE = 25.0
-STEP = 1e-6
-
-
-def _checked(name, fun, jac, x0):
-    """``check_jacobian`` at ``STEP``, or, where it fails, at ``STEP / 10`` with the error falling
-    ``CONVERGENCE`` times (the module docstring): a correct derivative's truncation, not a wrong one."""
-    coarse = check_jacobian(name, fun, jac, x0, rtol=RTOL, step=STEP)
-    if coarse.passed:
-        return coarse
-    fine = check_jacobian(name, fun, jac, x0, rtol=RTOL, step=STEP / 10)
-    return dataclasses.replace(fine, passed=fine.passed and fine.abs_error * CONVERGENCE <= coarse.abs_error)
 
 
 def _state(rng, body):
@@ -268,14 +250,14 @@ CASES = [(name, seed) for name in sorted(REGISTRY)
 @pytest.mark.parametrize("name,seed", CASES)
 def test_jacobian_matches_finite_differences(name, seed, body, kin):
     fun, jac, x0 = REGISTRY[name](np.random.default_rng(seed), body, kin)
-    result = _checked(name, fun, jac, x0)
+    result = check_jacobian(name, fun, jac, x0, rtol=RTOL)
     assert result.passed, str(result)
 
 
 @pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots", "formulation.strength"])
 def test_checker_rejects_a_sign_flipped_jacobian(name, body, kin):
     fun, jac, x0 = REGISTRY[name](np.random.default_rng(0), body, kin)
-    result = _checked(name, fun, lambda x: -jac(x), x0)
+    result = check_jacobian(name, fun, lambda x: -jac(x), x0, rtol=RTOL)
     assert not result.passed and result.rel_error > 1.0
 
 
@@ -304,22 +286,3 @@ def test_checker_rejects_one_wrong_entry(body, kin):
         j[0, 4] *= 1.01
         return j
     assert not check_jacobian("perturbed", fun, wrong, x0, rtol=RTOL).passed
-    assert not _checked("perturbed", fun, wrong, x0).passed
-
-
-def test_checked_passes_a_curved_right_derivative_and_fails_a_wrong_one():
-    """``_checked``'s fall-back: ``sin(k x)`` with ``k = 3000`` has a central-difference error of ``k^2 h^2 / 6``
-    (relative), 1.5e-6 at the default step, 1.5e-8 at a tenth: the right derivative fails the plain check and
-    passes ``_checked``; one wrong by 1e-5 (relative) fails both."""
-    k = 3.0e3
-    x0 = np.array([0.3, 0.7])
-
-    def fun(x):
-        return np.sin(k * x)
-
-    def jac(x):
-        return np.diag(k * np.cos(k * x))
-
-    assert not check_jacobian("curved", fun, jac, x0, rtol=RTOL, step=STEP).passed
-    assert _checked("curved", fun, jac, x0).passed
-    assert not _checked("curved, wrong", fun, lambda x: (1.0 + 1e-5) * jac(x), x0).passed
