@@ -137,11 +137,11 @@ def _verdict(row: dict) -> str:
 SAME_COST_REL = 5e-3
 
 
-def _compare(row: dict, path: Path, args, work: Path) -> str:
+def _compare(row: dict, scenario, args, work: Path) -> str:
     """Solve the scenario again from the perturbed guess; print and return ``same``, ``other optimum`` or
     ``verdict changed``."""
     try:
-        again = run_point(load_scenario(str(path)), not args.no_validate, work, perturbation=(1e-9, args.perturb))
+        again = run_point(scenario, not args.no_validate, work, perturbation=(1e-9, args.perturb))
     except Exception as exc:
         print(f"{'':<22}   perturbed: error {type(exc).__name__}: {exc}", flush=True)
         return "verdict changed"
@@ -190,7 +190,8 @@ def main() -> None:
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
             body, kind = doc["body"], doc["name"].split("-", 1)[1]
             try:
-                row = run_point(load_scenario(str(path)), not args.no_validate, work)
+                scenario = load_scenario(str(path))
+                row = run_point(scenario, not args.no_validate, work)
             except Exception as exc:                # a refused scenario or a failing solve: a row, not the end
                 print(f"{doc['name']:<22} {body['mass']:>6.1f} {body['height']:>5.2f} {'error':>15}  "
                       f"{type(exc).__name__}: {exc}", flush=True)
@@ -204,7 +205,7 @@ def main() -> None:
                     print(f"{'':<22}   diagnosis: {cause}", flush=True)
             verdicts[kind][_verdict(row)] += 1
             if args.perturb is not None:
-                changes[_compare(row, path, args, work)] += 1
+                changes[_compare(row, scenario, args, work)] += 1
     print()
     if args.perturb is not None:
         print("perturbed starts: " + ", ".join(f"{v} {k}" for k, v in sorted(changes.items())))
