@@ -434,3 +434,26 @@ def test_a_contact_lost_at_the_last_instant_does_not_shift_the_filtered_cop(last
     near_end = (t > t[-1] - 0.01) & (t < t[-1] - dt / 2)
     off = np.abs(filtered - cop)[near_end].max()
     assert (off > 0.1) if last_sample_pivot else (off < 0.01), off
+
+
+@pytest.mark.parametrize("offset_m", [0.0, 0.02])
+def test_the_planned_zmp_goes_through_the_measured_cops_filter(offset_m):
+    """A plan whose ZMP moves 0.3 m within 10 ms at each stage change, under a constant 800 N (as a hurried
+    stand-walk-stand's does: 1.36 m in 1.63 s, its ZMP moving at up to 67 m/s where a double support ends),
+    replayed exactly: the filtered CoP equals the filtered planned ZMP (``filtered_reference``), but is several
+    cm off the unfiltered one, the filter's lag alone, which the CoP-ZMP checks measured before.  Negative
+    control: a replay whose CoP stays 2 cm ahead of the plan is 2 cm off the filtered plan too."""
+    import validate.compare as compare
+
+    dt = 2.5e-4
+    t = np.arange(0.0, 1.52, dt)
+    period = 0.38
+    s = np.clip((np.mod(t, period) - 0.3) / 0.01, 0.0, 1.0)
+    zmp = 0.3 * (np.floor(t / period) + s ** 3 * (10 - 15 * s + 6 * s ** 2)) + 0.05 * np.sin(2 * np.pi * t)
+    rec = _force_record(t, np.full_like(t, 800.0), zmp + offset_m)
+    rec.grf_ref, rec.zmp_ref = rec.grf.copy(), zmp
+    _, cop = compare.filtered_force(rec)
+    _, ref = compare.filtered_reference(rec)
+    inner = (t > 0.1) & (t < t[-1] - 0.1)
+    assert np.abs(cop - ref)[inner].max() == pytest.approx(offset_m, abs=1e-6)
+    assert np.abs(cop - rec.zmp_ref - offset_m)[inner].max() > 0.02     # against the unfiltered plan: the lag

@@ -21,7 +21,8 @@ from validate.replay import FOOT_KEYS, ReplayRecord, replay, replay_times
 #: check -> default threshold (a number: value <= threshold passes; a bool: the value must equal it).
 DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
 #: Force-plate convention: the ground reaction and its moment are low-pass filtered (zero-phase
-#: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.
+#: 4th-order Butterworth) before the CoP is formed; the unfiltered CoP is reported as well.  The planned
+#: ZMP it is compared with goes through the same filter (``filtered_reference``).
 FORCE_FILTER_HZ = 20.0
 #: The zero-phase filter extends the signal at both ends by its point reflection over this many cutoff periods
 #: (0.15 s at 20 Hz: the filter's response has died out).  SciPy's default, 3 x the filter order in samples (4 ms
@@ -104,6 +105,22 @@ def filtered_force(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle
     return grf, cop
 
 
+def filtered_reference(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, settle_s: float = SETTLE_S):
+    """The plan's ground reaction (n, 2) [N] and ZMP (n,) [m] at the replay's steps, through the filter the
+    replay's are measured with (``filtered_force``): the planned force and its moment about the origin,
+    ``zmp_ref * F_y,ref``, filtered, then divided, as the replay's CoP is formed.
+
+    The CoP-ZMP and ground-reaction checks compare like with like: against the unfiltered plan they measured
+    the filter's own lag as well.  A stand-walk-stand of 1.36 m in 1.63 s (81 kg, 1.48 m), its ZMP moving
+    0.3 m within about 10 ms where a double support ends, was 10.6 mm off in single support so, and 7.6 mm
+    off its filtered ZMP; the built-ins' RMS figures fell by 0.2-0.7 mm (README, Validation).
+    """
+    from types import SimpleNamespace
+
+    planned = SimpleNamespace(t=rec.t, grf=rec.grf_ref, cop=rec.zmp_ref, cop_moment=rec.zmp_ref * rec.grf_ref[:, 1])
+    return filtered_force(planned, cutoff_hz, settle_s)
+
+
 def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
     """``scipy.signal.filtfilt`` of ``x`` along axis 0, its ends extended by ``pad`` samples of point reflection
     about the median of the first (last) ``pivot`` samples.
@@ -123,15 +140,16 @@ def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
 
 
 def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
-    """CoP-ZMP (filtered, and raw), ground reaction, drift, tracking, slip and friction of a replay; the plan's and
-    the replay's excursions past the joint ranges (``joint_range_excess``)."""
+    """CoP-ZMP (both filtered alike, and both raw), ground reaction, drift, tracking, slip and friction of a
+    replay; the plan's and the replay's excursions past the joint ranges (``joint_range_excess``)."""
     weight = plan.body.weight
     use = rec.t > SETTLE_S
     if not np.any(use):                                   # a replay stopped within the settling window
         use = np.arange(len(rec.t)) > 0
     grf, cop = filtered_force(rec)
+    grf_ref, zmp = filtered_reference(rec)
     loaded = use & (grf[:, 1] > 0.05 * weight) & np.isfinite(cop)
-    err = cop - rec.zmp_ref
+    err = cop - zmp
     raw_loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
     raw_err = rec.cop - rec.zmp_ref
     single = np.array([st.support == "SS" for st in plan.stages], bool)[rec.stage]
@@ -139,8 +157,8 @@ def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
     def rms(mask):
         return float(np.sqrt(np.mean(err[mask] ** 2))) if np.any(mask) else float("nan")
 
-    grf_err = np.linalg.norm(grf - rec.grf_ref, axis=1)
-    grf_rel = float(np.sqrt(np.mean(grf_err[use] ** 2)) / np.sqrt(np.mean(np.sum(rec.grf_ref[use] ** 2, axis=1))))
+    grf_err = np.linalg.norm(grf - grf_ref, axis=1)
+    grf_rel = float(np.sqrt(np.mean(grf_err[use] ** 2)) / np.sqrt(np.mean(np.sum(grf_ref[use] ** 2, axis=1))))
     body = plan.body
     root = [body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y")]
     drift = float(np.linalg.norm(rec.q[-1, root] - rec.q_ref[-1, root]))
@@ -199,6 +217,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
     return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s,
                                     "replay_diverged_at_s": rec.diverged_at_s,
                                     "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ,
+                                    "filtered_alike": ["cop", "zmp_ref", "grf", "grf_ref"],
                                     "coordinates": list(plan.body.coordinates)})
 
 
