@@ -99,7 +99,8 @@ def main() -> None:
                 good["push"].append(force)
         print(f"\n{'slope rad':>10} {'status':>15} {'iter':>6} {'solve s':>8}  {'strategy':<32} validation")
         for slope in args.slopes:
-            sc = replace(climb, name=f"slope-{slope:+.2f}", slope=slope)
+            # a scenario name has no '+' (pipeline.schema.check_name: result.json's name is read back by validate)
+            sc = replace(climb, name=f"slope-{'up' if slope >= 0 else 'down'}-{abs(slope):.2f}", slope=slope)
             row = run_point(sc, not args.no_validate, work)
             print_row(f"{slope:+.2f}", row)
             if row["status"] == "converged" and row["validation"] in ("pass", "-"):
