@@ -225,6 +225,11 @@ def test_a_truncated_replay_or_a_validation_file_of_the_wrong_shape_is_named(tmp
     np.savez(replay, t=np.linspace(0, 1, 5), cop=np.zeros(3))
     with pytest.raises(InputError, match=r"replay\.npz: cop: expected one value per time"):
         _read_replay(replay)
+    np.savez(replay, t=np.linspace(0, 1, 5), cop=np.zeros(5), zmp_filtered=np.zeros(4))
+    with pytest.raises(InputError, match=r"replay\.npz: zmp_filtered: expected one value per time"):
+        _read_replay(replay)
+    np.savez(replay, t=np.linspace(0, 1, 5), cop=np.zeros(5))            # written before zmp_filtered was stored
+    assert _read_replay(replay)[2] is None
     validation = tmp_path / "validation.json"
     for text, field in (("[]", "(document): expected a mapping"), ('{"checks": "x"}', "checks: expected a mapping"),
                         ('{"checks": {"cop_zmp_rms_m": {"value": "big"}}}', "checks.cop_zmp_rms_m.value")):

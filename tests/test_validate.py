@@ -438,22 +438,53 @@ def test_a_contact_lost_at_the_last_instant_does_not_shift_the_filtered_cop(last
 
 @pytest.mark.parametrize("offset_m", [0.0, 0.02])
 def test_the_planned_zmp_goes_through_the_measured_cops_filter(offset_m):
-    """A plan whose ZMP moves 0.3 m within 10 ms at each stage change, under a constant 800 N (as a hurried
-    stand-walk-stand's does: 1.36 m in 1.63 s, its ZMP moving at up to 67 m/s where a double support ends),
-    replayed exactly: the filtered CoP equals the filtered planned ZMP (``filtered_reference``), but is several
-    cm off the unfiltered one, the filter's lag alone, which the CoP-ZMP checks measured before.  Negative
-    control: a replay whose CoP stays 2 cm ahead of the plan is 2 cm off the filtered plan too."""
+    """A plan whose ZMP moves 0.3 m within 10 ms at each stage change while its normal force falls to 0.4 body
+    weights there and rises to 2.9 after (as a hurried stand-walk-stand's does: 1.36 m in 1.63 s, 81 kg, its ZMP
+    moving at up to 67 m/s where a double support ends), replayed exactly: the filtered CoP equals the planned
+    ZMP through the same filter (``filtered_reference``: the planned force and moment filtered, then divided;
+    the ZMP filtered directly would not equal it under this varying force), and is about 10 cm off the
+    unfiltered ZMP, the filter's smoothing alone, which the CoP-ZMP checks measured before.  A replay whose CoP
+    stays 2 cm ahead of the plan is 2 cm off the filtered plan."""
+    from scipy.signal import butter, filtfilt
+
     import validate.compare as compare
 
     dt = 2.5e-4
     t = np.arange(0.0, 1.52, dt)
     period = 0.38
-    s = np.clip((np.mod(t, period) - 0.3) / 0.01, 0.0, 1.0)
+    phase = np.mod(t, period)
+    s = np.clip((phase - 0.3) / 0.01, 0.0, 1.0)
     zmp = 0.3 * (np.floor(t / period) + s ** 3 * (10 - 15 * s + 6 * s ** 2)) + 0.05 * np.sin(2 * np.pi * t)
-    rec = _force_record(t, np.full_like(t, 800.0), zmp + offset_m)
+    weight = 81.2 * 9.81
+    fz = weight * np.interp(phase, [0.0, 0.05, 0.25, 0.3, 0.31, 0.33, 0.38], [1.0, 2.9, 0.8, 0.4, 0.4, 1.6, 1.0])
+    rec = _force_record(t, fz, zmp + offset_m)
     rec.grf_ref, rec.zmp_ref = rec.grf.copy(), zmp
     _, cop = compare.filtered_force(rec)
     _, ref = compare.filtered_reference(rec)
     inner = (t > 0.1) & (t < t[-1] - 0.1)
     assert np.abs(cop - ref)[inner].max() == pytest.approx(offset_m, abs=1e-6)
-    assert np.abs(cop - rec.zmp_ref - offset_m)[inner].max() > 0.02     # against the unfiltered plan: the lag
+    assert np.abs(cop - rec.zmp_ref - offset_m)[inner].max() > 0.05     # against the unfiltered plan
+    b, a = butter(4, compare.FORCE_FILTER_HZ, fs=1.0 / dt)
+    assert np.abs(filtfilt(b, a, zmp) - ref)[inner].max() > 0.005      # the ZMP filtered directly: not the same
+
+
+def test_a_replay_that_reproduces_the_plan_exactly_scores_zero(push_dir):
+    """push-250's replay with its measured ground reaction and CoP replaced by the plan's own: every CoP-ZMP
+    check and the ground-reaction error are 0 (the plan through the same filter as the measurement); the same
+    record scored against the unfiltered plan, as before session 19 (the control), is off by the filter's
+    smoothing of the plan alone."""
+    from dataclasses import replace
+
+    import validate.compare as compare
+    from validate.replay import replay
+
+    plan = load_plan(push_dir)
+    rec = replay(plan)
+    exact = replace(rec, grf=rec.grf_ref.copy(), cop=rec.zmp_ref.copy(), cop_moment=rec.zmp_ref * rec.grf_ref[:, 1])
+    metrics = compare.replay_metrics(plan, exact)
+    for key in ("cop_zmp_rms_m", "cop_zmp_rms_single_support_m", "cop_zmp_rms_double_support_m", "cop_zmp_max_m",
+                "grf_rms_rel_err", "cop_zmp_rms_unfiltered_m"):
+        assert metrics[key] < 1e-9, (key, metrics[key])
+    _, cop = compare.filtered_force(exact)
+    loaded = exact.t > compare.SETTLE_S
+    assert np.sqrt(np.mean((cop - rec.zmp_ref)[loaded] ** 2)) > 1e-3       # the control (1.6 mm RMS, 12 max)

@@ -111,9 +111,11 @@ def filtered_reference(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, se
     ``zmp_ref * F_y,ref``, filtered, then divided, as the replay's CoP is formed.
 
     The CoP-ZMP and ground-reaction checks compare like with like: against the unfiltered plan they measured
-    the filter's own lag as well.  A stand-walk-stand of 1.36 m in 1.63 s (81 kg, 1.48 m), its ZMP moving
-    0.3 m within about 10 ms where a double support ends, was 10.6 mm off in single support so, and 7.6 mm
-    off its filtered ZMP; the built-ins' RMS figures fell by 0.2-0.7 mm (README, Validation).
+    the filter's own smoothing as well (zero-phase, it has no lag, but it rounds off the plan's fast moves).
+    A stand-walk-stand of 1.36 m in 1.63 s (81 kg, 1.48 m), its ZMP moving 0.3 m within about 10 ms where a
+    double support ends, was 10.6 mm off in single support so, and 7.6 mm off its filtered ZMP; the
+    built-ins' RMS figures fell by 0.2-0.8 mm (README, Validation).  What moves faster than the filter passes
+    is in neither filtered record; ``cop_zmp_rms_unfiltered_m`` reports the raw CoP against the raw plan.
     """
     from types import SimpleNamespace
 
@@ -217,7 +219,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
     return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s,
                                     "replay_diverged_at_s": rec.diverged_at_s,
                                     "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ,
-                                    "filtered_alike": ["cop", "zmp_ref", "grf", "grf_ref"],
+                                    "plan_filtered_as_replay": True,
                                     "coordinates": list(plan.body.coordinates)})
 
 
@@ -238,7 +240,8 @@ def write_replay(validation: Validation, path) -> None:
 
     ``t`` (n,) [s], ``q`` / ``q_ref`` (n, 13) simulated / planned coordinates,
     ``cop`` (n,) filtered centre of pressure [m], ``zmp_ref`` (n,) planned ZMP
-    [m], ``grf`` (n, 2) filtered ground reaction [N], ``coordinates`` names.
+    [m], ``zmp_filtered`` (n,) the planned ZMP through the CoP's filter (``filtered_reference``: what the
+    CoP-ZMP checks compare ``cop`` with), ``grf`` (n, 2) filtered ground reaction [N], ``coordinates`` names.
     """
     import io
 
@@ -246,7 +249,9 @@ def write_replay(validation: Validation, path) -> None:
 
     rec = validation.replay
     grf, cop = filtered_force(rec)
+    _, zmp_filtered = filtered_reference(rec)
     buf = io.BytesIO()
-    np.savez(buf, t=rec.t, q=rec.q, q_ref=rec.q_ref, cop=cop, zmp_ref=rec.zmp_ref, grf=grf,
+    np.savez(buf, t=rec.t, q=rec.q, q_ref=rec.q_ref, cop=cop, zmp_ref=rec.zmp_ref, zmp_filtered=zmp_filtered,
+             grf=grf,
              coordinates=np.array(validation.extra.get("coordinates", [])))
     atomic_write_bytes(path, buf.getvalue())

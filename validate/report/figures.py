@@ -61,6 +61,9 @@ def zmp_figure(motion, path: Path, validation: dict | None = None, replay=None) 
     if replay is not None:
         settle = float((validation or {}).get("settle_s", 0.0))     # the contacts' start-up, not measured
         keep = replay[0] > settle
+        if replay[2] is not None:
+            ax.plot(replay[0][keep], replay[2][keep], color="0.45", lw=0.8, ls="--",
+                    label="predicted ZMP, filtered as the CoP (what the checks compare)")
         ax.plot(replay[0][keep], replay[1][keep], color="tab:red", lw=0.8, alpha=0.8,
                 label="simulated CoP (filtered)")
     title = f"{sc.name}: ZMP along the ground"
@@ -175,12 +178,20 @@ def read_replay_arrays(path: Path, *keys: str) -> tuple[np.ndarray, ...]:
                          "'gaitzmp validate' writes") from None
 
 
-def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The replay's times [s] and CoP [m] from replay.npz (InputError naming the file when unreadable)."""
+def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The replay's times [s], CoP [m] and the planned ZMP through the CoP's filter [m] (None in a replay.npz
+    written before it was stored) from replay.npz (InputError naming the file when unreadable)."""
     t, cop = read_replay_arrays(path, "t", "cop")
     if t.ndim != 1 or cop.shape != t.shape:
         raise InputError(str(path), "cop", f"expected one value per time (t {t.shape}), got {cop.shape}")
-    return t, cop
+    try:
+        (zmp_filtered,) = read_replay_arrays(path, "zmp_filtered")
+    except InputError:
+        return t, cop, None
+    if zmp_filtered.shape != t.shape:
+        raise InputError(str(path), "zmp_filtered", f"expected one value per time (t {t.shape}), "
+                         f"got {zmp_filtered.shape}")
+    return t, cop, zmp_filtered
 
 
 def _read_validation(path: Path) -> dict:
