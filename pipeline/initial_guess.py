@@ -264,12 +264,21 @@ class Template:
         The whole body leans, the trunk ``TRUNK_LEAN_RATIO`` times as much as
         the legs; a flat stance foot lets the legs incline only as far as the
         ankle dorsiflects (``LEGS_INCLINE_CAP`` of its limit), the trunk then
-        leans further on its own.
+        leans further on its own.  Uphill and on the level the legs' share is
+        measured from the ground normal, as the trunk's is from the plumb line:
+        the static balance then leans the body forward of the plumb line
+        uphill, as people lean (REALISM.md).  Downhill it is measured from the
+        plumb line (the legs tilted back from the normal by the slope): people
+        walk down near vertical or slightly back (Leroux et al. 2002; McIntosh
+        et al. 2006), braking with their knees, where the ground-normal frame
+        leaned the template's trunk back by about the slope's angle (-12 deg at
+        -0.2 rad; README, "Human motion").
         """
         body = self.body
         dorsiflexion = min(body.upper[body.coordinate_index(f"{side}_ankle")] for side in "rl")
         cap = LEGS_INCLINE_CAP * dorsiflexion if np.isfinite(dorsiflexion) else np.inf
-        return float(min(self.lean / TRUNK_LEAN_RATIO, cap))
+        downhill = min(self.scenario.slope, 0.0)
+        return float(min(self.lean / TRUNK_LEAN_RATIO + downhill, cap))
 
     def _lean_offset(self) -> float:
         """How far the lean puts the hip ahead of the walking line [m] (capped, see HIP_AHEAD_MAX)."""

@@ -123,3 +123,18 @@ PUSH_MISSES = {
 def test_pushes_lean_with_the_whole_body(name, figure):
     _check(f"{name} {figure}", _figures(optimized(name))[figure]["value"], *PUSH_TARGETS[figure], PUSH_MISSES,
            (name, figure))
+
+
+@pytest.mark.parametrize("slope", [-0.3, -0.1, 0.2])
+def test_the_trunk_leans_with_the_slope_as_people_do(slope):
+    """REALISM.md: downhill the trunk near vertical or slightly back, uphill forward of the plumb line.
+    climb-0.5's steps and steady ends on the slope, optimized: downhill the trunk's mean lean from the plumb
+    line lies within -5 and +2 deg (measured -2.0 at -0.3 rad and -1.3 at -0.1; with the template of before
+    session 19, its legs leaning from the ground normal downhill too, -12.4 and -5.8); uphill it leans forward
+    (+10 deg at 0.2 rad)."""
+    sc = load_scenario("climb-0.5")
+    lean = _figures(predict(replace(sc, slope=slope)))["trunk_lean_mean"]["value"]
+    if slope < 0:
+        assert -5.0 <= lean <= 2.0, lean
+    else:
+        assert lean > 5.0, lean

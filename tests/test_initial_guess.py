@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -55,6 +57,21 @@ def test_a_push_leans_the_template_forward_more_for_a_larger_load():
     leans = [Template(s, s.body(), initial_durations(s)).lean
              for s in (load_scenario(n) for n in ("walk", "push-250", "push-500"))]
     assert leans[0] < leans[1] < leans[2]
+
+
+@pytest.mark.parametrize("slope", [-0.4, -0.2, -0.1, 0.1, 0.2, 0.3])
+def test_the_template_stands_near_plumb_downhill_and_leans_forward_uphill(slope):
+    """REALISM.md (Leroux et al. 2002, McIntosh et al. 2006): downhill people walk near vertical or slightly
+    back, uphill forward of the plumb line.  climb-0.5's steps on the slope: downhill the template's trunk is
+    within 3 deg of the plumb line (its legs' share of the lean measured from the plumb line; from the ground
+    normal, as before session 19, it leaned back by about the slope's angle: -11.9 deg at -0.2 rad); uphill it
+    leans forward by at least a quarter of the slope (+9.8 deg at 0.2 rad)."""
+    sc = replace(load_scenario("climb-0.5"), slope=slope)
+    lean = np.degrees(Template(sc, sc.body(), initial_durations(sc)).lean)     # forward of the plumb line
+    if slope < 0:
+        assert abs(lean) < 3.0, lean
+    else:
+        assert lean > 0.25 * np.degrees(slope), lean
 
 
 def test_two_links_reach_the_targets_with_the_middle_joint_on_the_asked_side():
