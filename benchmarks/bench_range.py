@@ -106,10 +106,14 @@ def main() -> None:
             if row["status"] == "converged" and row["validation"] in ("pass", "-"):
                 good["up" if slope >= 0 else "down"].append(slope)
     print()
-    print(f"largest push that converges{'' if args.no_validate else ' and validates'}: "
-          f"{max(good['push'], default=float('nan')):g} N of a static limit of {limit_n:.0f} N")
-    print(f"steepest slopes: up {max(good['up'], default=float('nan')):+.2f} rad (static {up:+.3f}), "
-          f"down {min(good['down'], default=float('nan')):+.2f} rad (static {down:+.3f})")
+    verdict = "converges" + ("" if args.no_validate else " and validates")
+    if args.forces:
+        best = f"{max(good['push']):g} N" if good["push"] else "none"
+        print(f"largest push that {verdict}: {best} of a static limit of {limit_n:.0f} N")
+    if args.slopes:
+        up_s = f"{max(good['up']):+.2f} rad" if good["up"] else "none"
+        down_s = f"{min(good['down']):+.2f} rad" if good["down"] else "none"
+        print(f"steepest slopes that {verdict}: up {up_s} (static {up:+.3f}), down {down_s} (static {down:+.3f})")
 
 
 if __name__ == "__main__":
