@@ -111,9 +111,13 @@ def main() -> None:
         best = f"{max(good['push']):g} N" if good["push"] else "none"
         print(f"largest push that {verdict}: {best} of a static limit of {limit_n:.0f} N")
     if args.slopes:
-        up_s = f"{max(good['up']):+.2f} rad" if good["up"] else "none"
-        down_s = f"{min(good['down']):+.2f} rad" if good["down"] else "none"
-        print(f"steepest slopes that {verdict}: up {up_s} (static {up:+.3f}), down {down_s} (static {down:+.3f})")
+        parts = []
+        for side, ran, best, static in (("up", [s for s in args.slopes if s >= 0], max, up),
+                                        ("down", [s for s in args.slopes if s < 0], min, down)):
+            if ran:                                       # a side with no slope run is not reported
+                found = f"{best(good[side]):+.2f} rad" if good[side] else "none"
+                parts.append(f"{side} {found} (static {static:+.3f})")
+        print(f"steepest slopes that {verdict}: " + ", ".join(parts))
 
 
 if __name__ == "__main__":

@@ -10,8 +10,9 @@ Never a stored solution.  The template
    from flat (a standing stage's rear foot) or lands flat (into a standing
    stage) does so flat, and a toe-only stage between two flat ones (the rear
    foot of ``LDS`` between ``RSS`` and ``LST``) raises the heel and lowers it;
-3. inclines the whole body (pelvis ahead of the feet, trunk leaning by the
-   same angle) until the static ZMP, with the applied loads and the slope,
+3. inclines the whole body (pelvis ahead of the feet, the trunk leaning
+   ``TRUNK_LEAN_RATIO`` times the legs; downhill the legs' share from the
+   plumb line, ``Template.legs_incline``) until the static ZMP, with the applied loads and the slope,
    lies mid-support on average, then moves the centre of mass so that the
    linear-inverted-pendulum ZMP ``x_c - (h / g) x_c''`` follows a reference
    that runs through each stage's support and passes, at every stage change,
@@ -63,8 +64,9 @@ ARM_SWING = 0.6                # arm swing against its side's ankle lead [rad pe
 ELBOW_FLEXION = 0.3            # rad, the arm hanging; + ELBOW_SWING per rad the arm swings forward
 ELBOW_SWING = 1.1
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
-HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length
-                               # ahead of a stance ankle; the trunk leans further on its own
+HIP_AHEAD_MAX = 0.75           # the lean moves the hip at most this fraction of the leg length (less
+                               # half a step) ahead of or behind a stance ankle; the trunk leans
+                               # further on its own
 TRUNK_LEAN_RATIO = 1.25        # the trunk leans this many times the legs' incline (whole-body lean)
 LEGS_INCLINE_CAP = 0.9         # the legs incline at most this fraction of the ankle's dorsiflexion
                                # limit from the ground normal (a flat stance foot); beyond, the trunk
