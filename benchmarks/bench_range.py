@@ -117,7 +117,8 @@ def main() -> None:
             if ran:                                       # a side with no slope run is not reported
                 found = f"{best(good[side]):+.2f} rad" if good[side] else "none"
                 parts.append(f"{side} {found} (static {static:+.3f})")
-        print(f"steepest slopes that {verdict}: " + ", ".join(parts))
+        print("steepest slopes that converge" + ("" if args.no_validate else " and validate") + ": "
+              + ", ".join(parts))
 
 
 if __name__ == "__main__":
