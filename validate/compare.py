@@ -53,6 +53,9 @@ class Validation:
     checks: list[Check]
     replay: ReplayRecord
     extra: dict = field(default_factory=dict)
+    #: the replay's and the plan's series through the force filter (``filtered_series``), computed once for the
+    #: checks and ``replay.npz``
+    filtered: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -141,15 +144,24 @@ def _zero_phase(b, a, x: np.ndarray, pad: int, pivot: int) -> np.ndarray:
     return filtfilt(b, a, np.concatenate([head, x, tail]), axis=0, padtype=None)[pad:pad + len(x)]
 
 
-def replay_metrics(plan: Plan, rec: ReplayRecord) -> dict:
+def filtered_series(rec: ReplayRecord) -> dict:
+    """The replay's ground reaction and CoP (``filtered_force``) and the plan's ground reaction and ZMP
+    (``filtered_reference``), each through the force filter: ``grf``, ``cop``, ``grf_ref``, ``zmp``."""
+    grf, cop = filtered_force(rec)
+    grf_ref, zmp = filtered_reference(rec)
+    return {"grf": grf, "cop": cop, "grf_ref": grf_ref, "zmp": zmp}
+
+
+def replay_metrics(plan: Plan, rec: ReplayRecord, filtered: dict | None = None) -> dict:
     """CoP-ZMP (both filtered alike, and both raw), ground reaction, drift, tracking, slip and friction of a
-    replay; the plan's and the replay's excursions past the joint ranges (``joint_range_excess``)."""
+    replay; the plan's and the replay's excursions past the joint ranges (``joint_range_excess``).  ``filtered``:
+    ``filtered_series(rec)`` if already computed."""
     weight = plan.body.weight
     use = rec.t > SETTLE_S
     if not np.any(use):                                   # a replay stopped within the settling window
         use = np.arange(len(rec.t)) > 0
-    grf, cop = filtered_force(rec)
-    grf_ref, zmp = filtered_reference(rec)
+    f = filtered if filtered is not None else filtered_series(rec)
+    grf, cop, grf_ref, zmp = f["grf"], f["cop"], f["grf_ref"], f["zmp"]
     loaded = use & (grf[:, 1] > 0.05 * weight) & np.isfinite(cop)
     err = cop - zmp
     raw_loaded = use & (rec.grf[:, 1] > 0.05 * weight) & np.isfinite(rec.cop)
@@ -205,7 +217,8 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
     limits.update(thresholds or {})
     zmp_err, parts = inverse_check(plan)
     rec = replay(plan)
-    values = {"zmp_inverse_max_err_m": zmp_err, **replay_metrics(plan, rec)}
+    filtered = filtered_series(rec)
+    values = {"zmp_inverse_max_err_m": zmp_err, **replay_metrics(plan, rec, filtered)}
     checks = []
     for name, value in values.items():
         limit = limits[name]
@@ -220,7 +233,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
                                     "replay_diverged_at_s": rec.diverged_at_s,
                                     "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ,
                                     "plan_filtered_as_replay": True,
-                                    "coordinates": list(plan.body.coordinates)})
+                                    "coordinates": list(plan.body.coordinates)}, filtered)
 
 
 def write_validation(validation: Validation, path) -> dict:
@@ -248,10 +261,9 @@ def write_replay(validation: Validation, path) -> None:
     from pipeline.atomic import atomic_write_bytes
 
     rec = validation.replay
-    grf, cop = filtered_force(rec)
-    _, zmp_filtered = filtered_reference(rec)
+    f = validation.filtered or filtered_series(rec)
     buf = io.BytesIO()
-    np.savez(buf, t=rec.t, q=rec.q, q_ref=rec.q_ref, cop=cop, zmp_ref=rec.zmp_ref, zmp_filtered=zmp_filtered,
-             grf=grf,
+    np.savez(buf, t=rec.t, q=rec.q, q_ref=rec.q_ref, cop=f["cop"], zmp_ref=rec.zmp_ref, zmp_filtered=f["zmp"],
+             grf=f["grf"],
              coordinates=np.array(validation.extra.get("coordinates", [])))
     atomic_write_bytes(path, buf.getvalue())
