@@ -237,3 +237,27 @@ def test_arm_swing_figures_of_constructed_arms():
     still, _ = arms(0.0)
     assert np.isnan(still["arm_leg_phase"]["value"]) and still["arm_leg_phase"]["outside"]
     assert still["shoulder_range"]["value"] == pytest.approx(0.0, abs=1e-9) and still["shoulder_range"]["outside"]
+
+
+def test_the_terminal_names_joints_driven_beyond_their_strength():
+    """``gaitzmp optimize`` prints the peak torques with their share of strength and warns of every joint
+    beyond it, with the option that asks for a plan within it; control: at 0.99 x strength no warning, and
+    a plan that did not converge gets no realism lines at all."""
+    from copy import deepcopy
+
+    from pipeline.cli import realism_lines
+
+    _, r, _ = _motion(lambda t: 1.3 * t)
+    summary = {"status": "converged", "realism": deepcopy(r)}
+    for joint, share in (("hip", 0.5), ("knee", 0.99), ("ankle", 1.41)):
+        summary["realism"][f"peak_torque_{joint}"].update(value=3.0 * share, strength_fraction=share)
+    lines = realism_lines(summary)
+    assert lines[0].startswith("peak torque N m/kg (x strength): hip 1.50 (0.50), knee 2.97 (0.99), ankle 4.23 (1.41)")
+    (warning,) = [line for line in lines if "beyond" in line]
+    assert "ankle 1.41 x" in warning and "knee" not in warning and "strength_limit" in warning
+    ranged = [f for f in summary["realism"].values() if isinstance(f, dict) and f.get("outside") is not None]
+    assert lines[-1].startswith(f"realism: {sum(f['outside'] for f in ranged)} of {len(ranged)} figures outside")
+
+    summary["realism"]["peak_torque_ankle"].update(value=2.97, strength_fraction=0.99)
+    assert not any("beyond" in line for line in realism_lines(summary))
+    assert realism_lines({**summary, "status": "infeasible"}) == []
