@@ -97,6 +97,43 @@ def test_level_walking_is_near_normative(figure):
     _check(f"walk {figure}", _figures(optimized("walk"))[figure]["value"], *WALK_TARGETS[figure], WALK_MISSES, figure)
 
 
+def test_the_walks_ankle_peak_is_the_toe_handover():
+    """Why the walk misses its ankle target (WALK_MISSES, README): its peak ankle torque falls where a single
+    support hands over to a double support, the ZMP on the stance foot's toe point with the whole normal force
+    on it, and equals that force times the toe's lead over the ankle (the foot's own weight and the friction's
+    moment about the ankle add 5 % at most).  So it is at least 2.06 N m/kg per body weight of normal force there
+    (0.21 m x g) whatever the cost.  Control: in the middle of every single support, the ZMP nearer the ankle,
+    the stance ankle needs less than a quarter of the peak (measured: at most 0.03 N m/kg, the ZMP under the
+    ankle)."""
+    pred = optimized("walk")
+    pr = pred.problem
+    ev = pr.evaluate(pred.result.x)
+    tau = plan_torques(pr, ev).actuated(pr.body)
+    mass, g = pr.body.mass, 9.81
+    kin, names = pr.kin, pr.body.actuated
+    stage, kinds = pr.samples.stage, [st.support for st in pr.stages]
+    ankles = {s: names.index(f"{s}_ankle") for s in "rl"}
+    pos = kin.evaluate(ev.q, points=np.array([kin.index[f"{s}_{p}"] for s in "rl" for p in ("ankle", "toe")])).pos
+    side, n = max(((s, int(np.argmax(np.abs(tau[:, i])))) for s, i in ankles.items()),
+                  key=lambda sn: abs(tau[sn[1], ankles[sn[0]]]))
+    peak = abs(tau[n, ankles[side]])
+    # the peak sits on the last sample of a single support (the stage change's instant) ...
+    assert kinds[stage[n]] == "SS" and n + 1 < len(stage) and stage[n + 1] == stage[n] + 1, (n, stage[n])
+    assert kinds[stage[n + 1]] == "DS"
+    # ... with the ZMP on that foot's toe, and is the toe's lead over the ankle times the normal force
+    k = 2 * "rl".index(side)
+    ankle_x, toe_x = pos[n, k, 0], pos[n, k + 1, 0]
+    assert ev.zmp.x[n] == pytest.approx(toe_x, abs=1e-3)
+    lever = (toe_x - ankle_x) * ev.zmp.normal[n]
+    assert peak == pytest.approx(lever, rel=0.05), (peak, lever)
+    assert toe_x - ankle_x == pytest.approx(0.8 * 0.152 * pr.body.height, rel=0.02)   # the SPEC's toe, 0.21 m
+    assert peak / mass > 2.0 and ev.zmp.normal[n] / (mass * g) > 1.0                   # the miss itself
+    # control: in mid single support the ZMP lies nearer the ankle, and the stance ankle needs far less
+    middles = [(pr.stages[j].kind[0].lower(), int(np.flatnonzero(stage == j)[len(np.flatnonzero(stage == j)) // 2]))
+               for j, kind in enumerate(kinds) if kind == "SS"]
+    assert max(abs(tau[m, ankles[s]]) for s, m in middles) < 0.25 * peak
+
+
 def test_strength_limit_holds_and_binds():
     """``strength_limit: 0.75``: push-250's ankle needs 0.83 of its strength by the cost alone (the control);
     with the limit every actuated joint stays within 0.75 of its strength at every sample."""
