@@ -314,7 +314,12 @@ def realism_lines(summary: dict) -> list[str]:
         if share is not None and share > 1.0:
             beyond.append(f"{joint} {share:.2f} x")
     lines = ["peak torque N m/kg (x strength): " + ", ".join(peaks)] if peaks else []
-    if beyond:
+    limit = float((summary.get("formulation") or {}).get("strength_limit") or 0.0)
+    if beyond and limit > 0.0:
+        lines.append("beyond the body model's strength: " + ", ".join(beyond) + f" (the scenario's strength_limit "
+                     f"{limit:g} holds at the samples; a lower one keeps the instants between them within strength, "
+                     "as pickup-250's 0.99)")
+    elif beyond:
         lines.append("beyond the body model's strength: " + ", ".join(beyond) + " (a person of these strengths could "
                      "not make this motion; formulation: {strength_limit: 0.99} asks for a plan within them, README "
                      "\"Human motion\")")

@@ -170,7 +170,9 @@ def test_the_trunk_leans_with_the_slope_as_people_do(slope):
     session 19, its legs leaning from the ground normal downhill too, -12.4 and -5.8); uphill it leans forward
     (+10 deg at 0.2 rad)."""
     sc = load_scenario("climb-0.5")
-    lean = _figures(predict(replace(sc, slope=slope)))["trunk_lean_mean"]["value"]
+    pred = predict(replace(sc, slope=slope))
+    assert pred.result.converged, pred.result.message
+    lean = _figures(pred)["trunk_lean_mean"]["value"]
     if slope < 0:
         assert -5.0 <= lean <= 2.0, lean
     else:

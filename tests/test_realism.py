@@ -255,8 +255,16 @@ def test_the_terminal_names_joints_driven_beyond_their_strength():
     assert lines[0].startswith("peak torque N m/kg (x strength): hip 1.50 (0.50), knee 2.97 (0.99), ankle 4.23 (1.41)")
     (warning,) = [line for line in lines if "beyond" in line]
     assert "ankle 1.41 x" in warning and "knee" not in warning and "strength_limit" in warning
-    ranged = [f for f in summary["realism"].values() if isinstance(f, dict) and f.get("outside") is not None]
-    assert lines[-1].startswith(f"realism: {sum(f['outside'] for f in ranged)} of {len(ranged)} figures outside")
+    ranged = [name for name, f in summary["realism"].items() if isinstance(f, dict) and f.get("outside") is not None]
+    for name in ranged:                                   # two figures outside their ranges, the rest inside
+        summary["realism"][name]["outside"] = name in ("cadence", "speed_mean")
+    assert realism_lines(summary)[-1].startswith(f"realism: 2 of {len(ranged)} figures outside")
+    assert len(ranged) > 20                               # every figure with a range is counted
+
+    # a scenario that already limits the torques (at the samples) is told what its limit does not cover
+    limited = realism_lines({**summary, "formulation": {"strength_limit": 1.0}})
+    (warning,) = [line for line in limited if "beyond" in line]
+    assert "strength_limit 1 holds at the samples" in warning and "asks for a plan" not in warning
 
     summary["realism"]["peak_torque_ankle"].update(value=2.97, strength_fraction=0.99)
     assert not any("beyond" in line for line in realism_lines(summary))

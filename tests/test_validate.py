@@ -488,3 +488,31 @@ def test_a_replay_that_reproduces_the_plan_exactly_scores_zero(push_dir):
     _, cop = compare.filtered_force(exact)
     loaded = exact.t > compare.SETTLE_S
     assert np.sqrt(np.mean((cop - rec.zmp_ref)[loaded] ** 2)) > 1e-3       # the control (1.6 mm RMS, 12 max)
+    # negative control of the ground-reaction check: the same CoP under a normal force 40 % too large
+    heavy = replace(exact, grf=exact.grf * np.array([1.0, 1.4]), cop_moment=exact.cop_moment * 1.4)
+    heavy_metrics = compare.replay_metrics(plan, heavy)
+    assert heavy_metrics["grf_rms_rel_err"] > compare.VALIDATION_THRESHOLDS["grf_rms_rel_err"]
+    assert heavy_metrics["cop_zmp_rms_m"] < 1e-9                        # the CoP itself is still the plan's
+
+
+def test_a_plan_without_normal_force_at_an_instant_leaves_the_filtered_zmp_defined_elsewhere():
+    """Where the planned normal force is 0 (``min_normal_force: 0`` allows it) the planned ZMP is undefined
+    (NaN); its moment there is 0, so the filtered plan stays finite at every other instant (a NaN moment would
+    spread through the whole filtered record and fail every CoP check)."""
+    import validate.compare as compare
+
+    dt = 2.5e-4
+    t = np.arange(0.0, 1.0, dt)
+    weight = 80.0 * 9.81
+    fz = weight * (1.0 + 0.1 * np.sin(2 * np.pi * 2 * t))
+    zmp = 0.4 + 0.05 * np.sin(2 * np.pi * t)
+    rec = _force_record(t, fz, zmp)
+    k = len(t) // 2
+    rec.grf_ref = rec.grf.copy()
+    rec.grf_ref[k, 1] = 0.0
+    rec.zmp_ref = zmp.copy()
+    rec.zmp_ref[k] = np.nan
+    _, ref = compare.filtered_reference(rec)
+    far = np.abs(t - t[k]) > 0.05
+    assert np.all(np.isfinite(ref[far]))
+    assert np.abs(ref - zmp)[far & (t > 0.1) & (t < t[-1] - 0.1)].max() < 2e-3

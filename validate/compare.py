@@ -122,7 +122,11 @@ def filtered_reference(rec: ReplayRecord, cutoff_hz: float = FORCE_FILTER_HZ, se
     """
     from types import SimpleNamespace
 
-    planned = SimpleNamespace(t=rec.t, grf=rec.grf_ref, cop=rec.zmp_ref, cop_moment=rec.zmp_ref * rec.grf_ref[:, 1])
+    # the moment zmp * F_y is 0 where the planned normal force is (its ZMP undefined there): a NaN would spread
+    # through the whole filtered record
+    with np.errstate(invalid="ignore"):
+        moment = np.where(np.isfinite(rec.zmp_ref), rec.zmp_ref * rec.grf_ref[:, 1], 0.0)
+    planned = SimpleNamespace(t=rec.t, grf=rec.grf_ref, cop=rec.zmp_ref, cop_moment=moment)
     return filtered_force(planned, cutoff_hz, settle_s)
 
 

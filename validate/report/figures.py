@@ -184,10 +184,10 @@ def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]
     t, cop = read_replay_arrays(path, "t", "cop")
     if t.ndim != 1 or cop.shape != t.shape:
         raise InputError(str(path), "cop", f"expected one value per time (t {t.shape}), got {cop.shape}")
-    try:
-        (zmp_filtered,) = read_replay_arrays(path, "zmp_filtered")
-    except InputError:
-        return t, cop, None
+    with np.load(path) as z:                    # readable: read_replay_arrays above opened it
+        if "zmp_filtered" not in z.files:       # written before it was stored; a damaged one is an error below
+            return t, cop, None
+    (zmp_filtered,) = read_replay_arrays(path, "zmp_filtered")
     if zmp_filtered.shape != t.shape:
         raise InputError(str(path), "zmp_filtered", f"expected one value per time (t {t.shape}), "
                          f"got {zmp_filtered.shape}")
