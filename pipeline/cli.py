@@ -282,6 +282,8 @@ class _SweepProgress:
 
 
 def _print_summary(summary: dict, out: str) -> None:
+    from pipeline.realism import realism_lines
+
     print(f"status {summary['status']} ({summary['message']}); {summary['iterations']} iterations, "
           f"{summary['evaluations']} evaluations, {summary['wall_time_s']:.2f} s")
     print(f"cost {summary['cost']:+.6e}  " + "  ".join(f"{k} {v:+.4e}" for k, v in summary["cost_terms"].items()))
@@ -292,43 +294,6 @@ def _print_summary(summary: dict, out: str) -> None:
     for line in realism_lines(summary):
         print(line)
     print(f"wrote {out}/result.json, trajectory.csv, solution.npz, model.xml")
-
-
-def realism_lines(summary: dict) -> list[str]:
-    """A converged plan's human figures in brief: the peak joint torques in N m/kg with their fraction of the
-    body's strength, a warning naming every joint the plan drives beyond its strength (a motion no person could
-    make) and how to ask for one within it, and how many realism figures lie outside their normative ranges
-    (``result.json``'s ``realism``, from ``pipeline.realism``).  Nothing for a plan that did not converge."""
-    from pipeline.realism import TORQUE_JOINTS
-
-    figures = summary.get("realism") or {}
-    if summary.get("status") != "converged" or not figures:
-        return []
-    peaks, beyond = [], []
-    for joint in TORQUE_JOINTS:
-        f = figures.get(f"peak_torque_{joint}")
-        if not f or f.get("value") is None:
-            continue
-        share = f.get("strength_fraction")
-        peaks.append(f"{joint} {f['value']:.2f}" + (f" ({share:.2f})" if share is not None else ""))
-        if share is not None and share > 1.0:
-            beyond.append(f"{joint} {share:.2f} x")
-    lines = ["peak torque N m/kg (x strength): " + ", ".join(peaks)] if peaks else []
-    limit = float((summary.get("formulation") or {}).get("strength_limit") or 0.0)
-    if beyond and limit > 0.0:
-        lines.append("beyond the body model's strength: " + ", ".join(beyond) + f" (the scenario's strength_limit "
-                     f"{limit:g} holds at the samples; a lower one keeps the instants between them within strength, "
-                     "as pickup-250's 0.99)")
-    elif beyond:
-        lines.append("beyond the body model's strength: " + ", ".join(beyond) + " (a person of these strengths could "
-                     "not make this motion; formulation: {strength_limit: 0.99} asks for a plan within them, README "
-                     "\"Human motion\")")
-    ranged = [f for f in figures.values() if isinstance(f, dict) and f.get("outside") is not None]
-    outside = sum(bool(f["outside"]) for f in ranged)
-    if ranged:
-        lines.append(f"realism: {outside} of {len(ranged)} figures outside their normative ranges "
-                     "(result.json \"realism\"; realism.png draws them)")
-    return lines
 
 
 def _print_violation_report(summary: dict, stream) -> None:
