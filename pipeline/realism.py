@@ -260,8 +260,7 @@ def realism_lines(summary: dict) -> list[str]:
                      "not make this motion; formulation: {strength_limit: 0.99} asks for a plan within them, README "
                      "\"Human motion\")")
     ranged = [f for f in figures.values() if isinstance(f, dict) and f.get("outside") is not None]
-    outside = sum(bool(f["outside"]) for f in ranged)
     if ranged:
-        lines.append(f"realism: {outside} of {len(ranged)} figures outside their normative ranges "
+        lines.append(f"realism: {len(outside(figures))} of {len(ranged)} figures outside their normative ranges "
                      "(result.json \"realism\"; realism.png draws them)")
     return lines

@@ -167,12 +167,14 @@ def realism_figure(motion, figures: dict, path: Path) -> None:
     _save(fig, path)
 
 
-def read_replay_arrays(path: Path, *keys: str) -> tuple[np.ndarray, ...]:
-    """The arrays ``keys`` of a replay.npz (``validate.compare.write_replay``) as floats; InputError naming the
-    file when it is unreadable, truncated or lacks one of them (its shapes are the caller's to check)."""
+def read_replay_arrays(path: Path, *keys: str, optional: tuple[str, ...] = ()) -> tuple[np.ndarray | None, ...]:
+    """The arrays ``keys`` and then ``optional`` of a replay.npz (``validate.compare.write_replay``) as floats, an
+    ``optional`` one None when the file has none (written before it was stored); InputError naming the file when
+    it is unreadable, truncated or lacks one of ``keys`` (its shapes are the caller's to check)."""
     try:
         with np.load(path) as z:
-            return tuple(np.asarray(z[k], float) for k in keys)
+            return (tuple(np.asarray(z[k], float) for k in keys)
+                    + tuple(np.asarray(z[k], float) if k in z.files else None for k in optional))
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         raise InputError(str(path), "", f"unreadable or truncated ({exc}); expected the replay.npz "
                          "'gaitzmp validate' writes") from None
@@ -181,14 +183,10 @@ def read_replay_arrays(path: Path, *keys: str) -> tuple[np.ndarray, ...]:
 def _read_replay(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """The replay's times [s], CoP [m] and the planned ZMP through the CoP's filter [m] (None in a replay.npz
     written before it was stored) from replay.npz (InputError naming the file when unreadable)."""
-    t, cop = read_replay_arrays(path, "t", "cop")
+    t, cop, zmp_filtered = read_replay_arrays(path, "t", "cop", optional=("zmp_filtered",))
     if t.ndim != 1 or cop.shape != t.shape:
         raise InputError(str(path), "cop", f"expected one value per time (t {t.shape}), got {cop.shape}")
-    with np.load(path) as z:                    # readable: read_replay_arrays above opened it
-        if "zmp_filtered" not in z.files:       # written before it was stored; a damaged one is an error below
-            return t, cop, None
-    (zmp_filtered,) = read_replay_arrays(path, "zmp_filtered")
-    if zmp_filtered.shape != t.shape:
+    if zmp_filtered is not None and zmp_filtered.shape != t.shape:
         raise InputError(str(path), "zmp_filtered", f"expected one value per time (t {t.shape}), "
                          f"got {zmp_filtered.shape}")
     return t, cop, zmp_filtered
