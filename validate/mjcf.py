@@ -83,9 +83,12 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
         # from the world that the ground never carries (a replayed trunk 7 mrad past the planner's bound
         # moved the CoP 11 cm).  The planner keeps the bound; the MJCF leaves the rotation free.
         limited = seg.parent is not None and np.isfinite(body.lower[i]) and np.isfinite(body.upper[i])
+        # a passive joint (the toes' MTP hinge) is MuJoCo's spring-damper about the neutral angle, unactuated
+        stiffness, damping = body.passive.get(seg.joint, (0.0, 0.0))
         mb.add_joint(name=seg.joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=HINGE_AXIS,
                      limited=mujoco.mjtLimited.mjLIMITED_TRUE if limited else mujoco.mjtLimited.mjLIMITED_FALSE,
-                     range=[body.lower[i], body.upper[i]] if limited else [0.0, 0.0])
+                     range=[body.lower[i], body.upper[i]] if limited else [0.0, 0.0],
+                     stiffness=stiffness, damping=damping)
         mb.explicitinertial = True
         mb.mass = seg.mass
         mb.ipos = to_mj(seg.com)

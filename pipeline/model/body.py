@@ -25,6 +25,13 @@ COORDINATES = (
     "pelvis_x", "pelvis_y", "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle",
     "trunk", "r_shoulder", "r_elbow", "l_shoulder", "l_elbow",
 )
+#: The ranges a passive joint's stiffness [N m/rad] and damping [N m s/rad] may take: 0 (free) up to far above
+#: the 25 N m/rad and 2 N m s/rad of a human MTP joint (Falisse et al. 2022).
+PASSIVE_STIFFNESS_RANGE = (0.0, 1000.0)
+PASSIVE_DAMPING_RANGE = (0.0, 100.0)
+#: The metatarsophalangeal hinges of a body with toes, after ``COORDINATES`` (positive: the toes dorsiflexed,
+#: raised relative to the foot).
+TOE_COORDINATES = ("r_mtp", "l_mtp")
 #: The root (unactuated) coordinates; the rest are actuated joints.
 ROOT_COORDINATES = ("pelvis_x", "pelvis_y", "trunk")
 COORDINATE_KINDS = ("slide_x", "slide_y", "hinge")
@@ -53,6 +60,10 @@ MIN_POINT_DISTANCE_H = 0.01
 #: foot's on the segment its ankle rotates.
 FOOT_POINT_NAMES = {"LH": "l_heel", "LT": "l_toe", "RH": "r_heel", "RT": "r_toe"}
 FOOT_JOINTS = {"l": "l_ankle", "r": "r_ankle"}
+#: A body with toes (``TOE_COORDINATES``) also names the point under each foot's metatarsal heads, on the sole of
+#: the rear foot; its toe point is then the toe tip, on the toe segment the MTP hinge rotates.
+BALL_POINT_NAMES = {"LB": "l_ball", "RB": "r_ball"}
+TOE_JOINTS = {"l": "l_mtp", "r": "r_mtp"}
 
 
 @dataclass(frozen=True)
@@ -109,6 +120,9 @@ class Body:
     mujoco: dict[str, object] = field(default_factory=dict)
     #: maximal voluntary torque of each actuated joint that has one [N m per kg of body mass]
     strength_per_kg: dict[str, float] = field(default_factory=dict)
+    #: the passive joints (no actuator: their torque is ``-stiffness q - damping qd``): name ->
+    #: (stiffness [N m/rad], damping [N m s/rad])
+    passive: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def weight(self) -> float:
@@ -172,7 +186,8 @@ class Body:
 
     @property
     def actuated(self) -> tuple[str, ...]:
-        return tuple(c for c in self.coordinates if c not in ROOT_COORDINATES)
+        """The joints an actuator drives: every coordinate but the root's and the passive joints."""
+        return tuple(c for c in self.coordinates if c not in ROOT_COORDINATES and c not in self.passive)
 
     @property
     def actuated_index(self) -> list[int]:
@@ -230,10 +245,10 @@ def parse_body(doc: object, source: str, mass: float | None = None, height: floa
     m = r.number(defaults["mass"], "defaults.mass", *MASS_RANGE_KG) if mass is None else mass
     h = r.number(defaults["height"], "defaults.height", *HEIGHT_RANGE_M) if height is None else height
 
-    coords, kinds, lower, upper, strength = _parse_coordinates(r, top["coordinates"])
+    coords, kinds, lower, upper, strength, passive = _parse_coordinates(r, top["coordinates"])
     segments, owner = _parse_segments(r, top["segments"], coords, kinds, m, h)
 
-    foot_points = _parse_foot_points(r, top["foot_points"], segments, owner)
+    foot_points = _parse_foot_points(r, top["foot_points"], segments, owner, coords[-1] in TOE_COORDINATES)
 
     mujoco = parse_mujoco(r, top["mujoco"])
 
@@ -242,7 +257,7 @@ def parse_body(doc: object, source: str, mass: float | None = None, height: floa
         raise r.fail("segments", f"mass fractions must add up to 1, they add up to {total / m:.6f}")
     body = Body(name=name, source=source, mass=m, height=h, coordinates=coords, kinds=kinds,
                 lower=lower, upper=upper, segments=segments, point_owner=owner,
-                foot_points=foot_points, mujoco=mujoco, strength_per_kg=strength)
+                foot_points=foot_points, mujoco=mujoco, strength_per_kg=strength, passive=passive)
     _check_pelvis_height(r, body)
     return body
 
@@ -251,10 +266,18 @@ def _parse_coordinates(r: Reader, items: object):
     items = r.sequence(items, "coordinates")
     names, kinds, lower, upper = [], [], [], []
     strength: dict[str, float] = {}
+    passive: dict[str, tuple[float, float]] = {}
     for i, item in enumerate(items):
         f = f"coordinates[{i}]"
-        entry = r.mapping(item, f, {"name", "kind", "limits", "strength"}, {"name", "kind", "limits"})
+        entry = r.mapping(item, f, {"name", "kind", "limits", "strength", "passive"}, {"name", "kind", "limits"})
         names.append(r.string(entry["name"], f"{f}.name"))
+        if "passive" in entry:
+            if names[-1] in ROOT_COORDINATES or "strength" in entry:
+                raise r.fail(f"{f}.passive", f"a passive joint is an unactuated hinge without a strength, not "
+                             f"{names[-1]}{' with one' if 'strength' in entry else ''}")
+            spring = r.mapping(entry["passive"], f"{f}.passive", {"stiffness", "damping"}, {"stiffness", "damping"})
+            passive[names[-1]] = (r.number(spring["stiffness"], f"{f}.passive.stiffness", *PASSIVE_STIFFNESS_RANGE),
+                                  r.number(spring["damping"], f"{f}.passive.damping", *PASSIVE_DAMPING_RANGE))
         if "strength" in entry:
             if names[-1] in ROOT_COORDINATES:
                 raise r.fail(f"{f}.strength", f"only actuated joints have a strength, not {names[-1]}")
@@ -270,12 +293,13 @@ def _parse_coordinates(r: Reader, items: object):
             raise r.fail(f"{f}.limits", f"expected lower < upper, got [{lo:g}, {hi:g}]")
         lower.append(lo)
         upper.append(hi)
-    if tuple(names) != COORDINATES:
-        raise r.fail("coordinates", f"expected the coordinates {', '.join(COORDINATES)} in this order")
-    expected_kinds = ["slide_x", "slide_y"] + ["hinge"] * (len(COORDINATES) - 2)
+    if tuple(names) not in (COORDINATES, COORDINATES + TOE_COORDINATES):
+        raise r.fail("coordinates", f"expected the coordinates {', '.join(COORDINATES)} in this order, then for "
+                     f"a body with toes {', '.join(TOE_COORDINATES)}")
+    expected_kinds = ["slide_x", "slide_y"] + ["hinge"] * (len(names) - 2)
     if kinds != expected_kinds:
         raise r.fail("coordinates", "expected pelvis_x: slide_x, pelvis_y: slide_y, every other: hinge")
-    return tuple(names), tuple(kinds), np.array(lower), np.array(upper), strength
+    return tuple(names), tuple(kinds), np.array(lower), np.array(upper), strength, passive
 
 
 def _parse_segments(r: Reader, items: object, coords, kinds, mass: float, height: float):
@@ -356,37 +380,63 @@ def _check_distinct(r: Reader, local: np.ndarray, field: str, origin: str, other
                          "length has no direction)")
 
 
-def _parse_foot_points(r: Reader, doc: object, segments, owner: dict) -> dict[str, str]:
-    """The four contact points: ``FOOT_POINT_NAMES``, distinct, each foot's heel and toe on the segment its ankle
-    rotates, the toe ahead of the heel."""
-    feet = r.mapping(doc, "foot_points", set(FOOT_POINT_NAMES), set(FOOT_POINT_NAMES))
+def _parse_foot_points(r: Reader, doc: object, segments, owner: dict, toes: bool) -> dict[str, str]:
+    """The contact points: ``FOOT_POINT_NAMES``, and for a body with toes ``BALL_POINT_NAMES`` too, distinct; each
+    foot's heel (and ball) on the segment its ankle rotates, its toe there too or, with toes, on the segment its
+    MTP hinge rotates (the toe tip); along the sole the heel, the ball and the toe in this order."""
+    names = {**FOOT_POINT_NAMES, **(BALL_POINT_NAMES if toes else {})}
+    feet = r.mapping(doc, "foot_points", set(names), set(names))
     out: dict[str, str] = {}
-    for key in FOOT_POINT_NAMES:                 # LH, LT, RH, RT
+    for key in names:                            # LH, LT, RH, RT (, LB, RB)
         point = r.string(feet[key], f"foot_points.{key}", sorted(owner))
         twin = next((k for k, p in out.items() if p == point), None)
         if twin is not None:
-            raise r.fail(f"foot_points.{key}", f"'{point}' is already foot_points.{twin}; expected four distinct "
-                         f"points ({', '.join(f'{k}: {p}' for k, p in FOOT_POINT_NAMES.items())})")
+            raise r.fail(f"foot_points.{key}", f"'{point}' is already foot_points.{twin}; expected "
+                         f"{'six' if toes else 'four'} distinct points "
+                         f"({', '.join(f'{k}: {p}' for k, p in names.items())})")
         out[key] = point
     for key, point in out.items():
         f = f"foot_points.{key}"
         side = key[0].lower()
-        foot = next(seg for seg in segments if seg.joint == FOOT_JOINTS[side])
+        joint = TOE_JOINTS[side] if toes and key[1] == "T" else FOOT_JOINTS[side]
+        foot = next(seg for seg in segments if seg.joint == joint)
         if owner.get(point) != foot.name:
             where = f"a point of segment '{owner[point]}'" if owner.get(point) else "the root point"
-            raise r.fail(f, f"expected a point of the {'left' if side == 'l' else 'right'} foot (segment "
-                         f"'{foot.name}', rotated by {FOOT_JOINTS[side]}), got '{point}', {where}")
-        if point != FOOT_POINT_NAMES[key]:
-            raise r.fail(f, f"expected '{FOOT_POINT_NAMES[key]}' (the code names a foot's contact points "
-                         f"<side>_heel and <side>_toe), got '{point}'")
-    points = {p: xy for seg in segments for p, xy in seg.points.items()}
+            raise r.fail(f, f"expected a point of the {'left' if side == 'l' else 'right'} "
+                         f"{'toes' if joint in TOE_JOINTS.values() else 'foot'} (segment '{foot.name}', rotated by "
+                         f"{joint}), got '{point}', {where}")
+        if point != names[key]:
+            raise r.fail(f, f"expected '{names[key]}' (the code names a foot's contact points <side>_heel, "
+                         f"<side>_toe{' and <side>_ball' if toes else ''}), got '{point}'")
+    if not toes:
+        points = {p: xy for seg in segments for p, xy in seg.points.items()}
+        for side in ("L", "R"):
+            heel, toe = points[out[side + "H"]], points[out[side + "T"]]
+            if toe[0] <= heel[0]:
+                raise r.fail(f"foot_points.{side}T", f"expected the toe ahead of the heel (x forward: the support "
+                             f"runs from heel to toe), got {out[side + 'T']} at x {toe[0]:g} m, {out[side + 'H']} "
+                             f"at {heel[0]:g} m")
+        return out
+    neutral = _neutral_points(segments)
     for side in ("L", "R"):
-        heel, toe = points[out[side + "H"]], points[out[side + "T"]]
-        if toe[0] <= heel[0]:
-            raise r.fail(f"foot_points.{side}T", f"expected the toe ahead of the heel (x forward: the support "
-                         f"runs from heel to toe), got {out[side + 'T']} at x {toe[0]:g} m, {out[side + 'H']} at "
-                         f"{heel[0]:g} m")
+        order = [side + "H", side + "B", side + "T"]
+        xs = [neutral[out[k]][0] for k in order]
+        if any(b <= a for a, b in zip(xs[:-1], xs[1:], strict=True)):
+            raise r.fail(f"foot_points.{order[-1]}", f"expected {', then '.join(out[k] for k in order)} from back "
+                         f"to front (x forward: the support runs from heel to toe), got x "
+                         f"{', '.join(f'{x:g}' for x in xs)} m with every angle zero")
     return out
+
+
+def _neutral_points(segments) -> dict[str, np.ndarray]:
+    """Every named point's position with every angle zero, relative to the root [m]: a segment's points are
+    given in its neutral frame relative to its origin, which is a point of its parent."""
+    at: dict[str, np.ndarray] = {ROOT_POINT: np.zeros(2)}
+    for seg in segments:                         # parents come first
+        base = at[seg.origin]
+        for name, xy in seg.points.items():
+            at[name] = base + np.asarray(xy, float)
+    return at
 
 
 def _check_pelvis_height(r: Reader, body: Body) -> None:

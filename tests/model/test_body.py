@@ -11,6 +11,7 @@ import yaml
 from pipeline.errors import InputError
 from pipeline.model.body import COORDINATES, load_body, model_path, parse_body
 from pipeline.model.kinematics import Kinematics
+from pipeline.schema import read_yaml
 
 
 def test_default_body_matches_the_spec_table(body):
@@ -237,3 +238,41 @@ def test_the_range_checks_keep_every_body_scenarios_accept_valid():
         for height in (*HEIGHT_RANGE_M, 1.40, 2.05):
             body = load_body(mass=mass, height=height)
             assert body.foot_points == {"LH": "l_heel", "LT": "l_toe", "RH": "r_heel", "RT": "r_toe"}
+
+
+@pytest.fixture(scope="module")
+def toes_doc():
+    return read_yaml(model_path("human15"))
+
+
+def test_the_body_with_toes_is_human13_with_each_foot_split_at_the_ball(toes_doc):
+    """human15: human13's 13 coordinates, then the two passive MTP hinges; the same mass and, with every angle
+    zero, the same named points (the ball added), the same foot centre of mass; the MTP joints carry no
+    strength and no actuator."""
+    toes, rigid = parse_body(toes_doc, "human15.yaml"), load_body("human13")
+    assert toes.coordinates == COORDINATES + ("r_mtp", "l_mtp")
+    assert toes.actuated == rigid.actuated and set(toes.passive) == {"r_mtp", "l_mtp"}
+    assert toes.mass == rigid.mass and sum(s.mass for s in toes.segments) == pytest.approx(toes.mass)
+    assert toes.foot_points == {**rigid.foot_points, "LB": "l_ball", "RB": "r_ball"}
+    kin, kin13 = Kinematics(toes), Kinematics(rigid)
+    q = np.zeros((1, toes.n_coordinates))
+    pos, pos13 = kin.evaluate(q).pos[0], kin13.evaluate(q[:, :13]).pos[0]
+    for i, name in enumerate(kin13.point_names):
+        np.testing.assert_allclose(pos[kin.point_names.index(name)], pos13[i], atol=1e-12)
+    np.testing.assert_allclose(kin.center_of_mass(q), kin13.center_of_mass(q[:, :13]), atol=1e-12)
+
+
+@pytest.mark.parametrize("change, field, text", [
+    (lambda d: d["coordinates"][13].update(strength=1.0), "coordinates[13].passive", "without a strength"),
+    (lambda d: d["coordinates"][13]["passive"].update(stiffness=-1.0), "coordinates[13].passive.stiffness", ""),
+    (lambda d: d["foot_points"].pop("LB"), "foot_points", "LB"),
+    (lambda d: d["foot_points"].update(LB="l_heel"), "foot_points.LB", "already foot_points.LH"),
+    (lambda d: next(s for s in d["segments"] if s["name"] == "l_foot")["points"].update(l_ball=[-0.05, -0.039]),
+     "foot_points.LT", "expected l_heel, then l_ball, then l_toe from back to front"),
+    (lambda d: d["coordinates"].pop(), "coordinates", "then for a body with toes r_mtp, l_mtp"),
+])
+def test_a_body_with_toes_refuses_what_it_cannot_be_in_one_line(toes_doc, change, field, text):
+    doc = copy.deepcopy(toes_doc)
+    change(doc)
+    message = _error(doc)
+    assert f"bad.yaml: {field}" in message and text in message, message

@@ -14,11 +14,14 @@ from validate.inverse import inverse_zmp
 from validate.mjcf import build_model, qpos_index, write_mjcf
 
 BODIES = [(80.0, 1.75), (55.0, 1.52), (110.0, 1.98)]
+#: The built-in body models: the paper's rigid feet and the feet with toes.
+MODELS = ("human13", "human15")
 
 
+@pytest.mark.parametrize("model_name", MODELS)
 @pytest.mark.parametrize("mass,height", BODIES)
-def test_named_points_match_mujoco_sites(mass, height, tmp_path):
-    scenario = default_scenario(mass=mass, height=height)
+def test_named_points_match_mujoco_sites(model_name, mass, height, tmp_path):
+    scenario = default_scenario(body_model=model_name, mass=mass, height=height)
     body = scenario.body()
     path = tmp_path / "model.xml"
     write_mjcf(body, scenario, path)
@@ -53,11 +56,13 @@ def test_every_named_point_is_a_site(body, default_scenario_fx):
     assert joints == set(body.coordinates)
 
 
+@pytest.mark.parametrize("model_name", MODELS)
 @pytest.mark.parametrize("seed", range(4))
-def test_zmp_matches_mujoco_inverse_dynamics(seed, tmp_path):
+def test_zmp_matches_mujoco_inverse_dynamics(model_name, seed, tmp_path):
     rng = np.random.default_rng(100 + seed)
     slope = rng.uniform(-0.6, 0.6)
-    scenario = default_scenario(mass=rng.uniform(50, 100), height=rng.uniform(1.5, 1.95), slope=slope)
+    scenario = default_scenario(body_model=model_name, mass=rng.uniform(50, 100), height=rng.uniform(1.5, 1.95),
+                                slope=slope)
     body = scenario.body()
     write_mjcf(body, scenario, tmp_path / "model.xml")
     model = mujoco.MjModel.from_xml_path(str(tmp_path / "model.xml"))
@@ -127,3 +132,30 @@ def test_the_drawing_has_scenery_a_head_and_two_sides_and_none_of_it_collides(bo
     left = model.geom_rgba[model.geom("l_thigh_geom0").id]
     right = model.geom_rgba[model.geom("r_thigh_geom0").id]
     assert np.abs(left - right).max() > 0.3
+
+
+def test_the_toes_are_a_segment_on_a_passive_mtp_hinge_in_mujoco_too():
+    """human15: the toe segment hangs on each foot's MTP hinge at the ball point, a spring-damper of the body
+    model's stiffness and damping with no actuator; heel, ball and toe tip are contact spheres; the toes
+    rotate the tip about the ball (the ball stays, the tip rises with the toes dorsiflexed).  The control:
+    human13 has no such joint, no spring anywhere."""
+    scenario = default_scenario(body_model="human15")
+    body = scenario.body()
+    model = build_model(body, scenario)
+    for side in "rl":
+        jnt = model.joint(f"{side}_mtp").id
+        assert (model.jnt_stiffness[jnt], model.dof_damping[model.jnt_dofadr[jnt]]) == body.passive[f"{side}_mtp"]
+        assert model.body(model.jnt_bodyid[jnt]).name == f"{side}_toes"
+        for point in ("heel", "ball", "toe"):
+            assert model.geom(f"{side}_{point}_contact").type == mujoco.mjtGeom.mjGEOM_SPHERE
+    assert f"{'r'}_mtp" not in [model.actuator(i).name for i in range(model.nu)] and model.nu == 10
+    kin = Kinematics(body)
+    q = np.zeros((2, body.n_coordinates))
+    q[:, body.coordinate_index("pelvis_y")] = 0.9
+    q[1, body.coordinate_index("r_mtp")] = 0.5
+    pos = kin.evaluate(q).pos
+    ball, toe = kin.point_names.index("r_ball"), kin.point_names.index("r_toe")
+    np.testing.assert_allclose(pos[1, ball], pos[0, ball], atol=1e-12)
+    assert pos[1, toe, 1] - pos[0, toe, 1] == pytest.approx(np.sin(0.5) * (pos[0, toe, 0] - pos[0, ball, 0]))
+    rigid = build_model(default_scenario().body(), default_scenario())
+    assert not rigid.jnt_stiffness.any() and not rigid.dof_damping.any()
