@@ -15,13 +15,14 @@ from pipeline.formulation.costs import ComAccelerationCost, PostureCost, Smoothn
 from pipeline.formulation.effort import EffortCost, StrengthLimit
 from pipeline.formulation.handle import HandleGrip
 from pipeline.formulation.options import OPTION_RANGES, WEIGHT_RANGE
+from pipeline.formulation.passive import PassiveTorque
 from pipeline.formulation.support import Friction, NormalForce, ZMPSupport
 from pipeline.formulation.term import register, terms
 
 #: The costs (Eq. 15-16 and the regularizations) and the constraints (Eq. 18-21 and their companions).
 BUILT_IN = (StabilityCost, SmoothnessCost, ComAccelerationCost, EffortCost, PostureCost,
             ZMPSupport, NormalForce, Friction, StanceHeight, NoSlip, Clearance, Boundary, StrengthLimit,
-            TotalTime, StageDurations, TrunkClearance, HandleGrip, TaskStates)
+            TotalTime, StageDurations, TrunkClearance, HandleGrip, TaskStates, PassiveTorque)
 
 for _cls in BUILT_IN:
     register(_cls)

@@ -77,13 +77,17 @@ class DenseGrid:
         return float(values[mask].max()) if mask.any() else None
 
     @cached_property
-    def torques(self) -> np.ndarray:
-        """The actuated joints' torques at every instant [N m] (n, J), the ground reaction shared as the plan
-        shares it (``pipeline.model.torques.joint_torques``)."""
+    def all_torques(self) -> np.ndarray:
+        """The generalized forces at every instant [N or N m] (n, coordinates), the ground reaction shared as the
+        plan shares it (``pipeline.model.torques.joint_torques``)."""
         pr = self.problem
         trailing, leading = support_points(pr.stages, self.stage, pr.body.foot_points)
-        tq = joint_torques(pr.kin, pr.zmp_model, self.q, self.qd, self.qdd, trailing, leading)
-        return tq.torque[:, pr.body.actuated_index]
+        return joint_torques(pr.kin, pr.zmp_model, self.q, self.qd, self.qdd, trailing, leading).torque
+
+    @property
+    def torques(self) -> np.ndarray:
+        """The actuated joints' torques at every instant [N m] (n, J)."""
+        return self.all_torques[:, self.problem.body.actuated_index]
 
 
 def between_samples(problem: Problem, x: np.ndarray, step: float = DENSE_STEP_S) -> dict[str, float]:
