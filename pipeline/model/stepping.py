@@ -32,7 +32,22 @@ STAGES = {
     "RST": (("LH", "LT", "RH", "RT"), "LH", "RT"),
 }
 FOOT_POINTS = ("LH", "LT", "RH", "RT")
-FOOT_OF = {"LH": "l", "LT": "l", "RH": "r", "RT": "r"}
+FOOT_OF = {"LH": "l", "LT": "l", "RH": "r", "RT": "r", "LB": "l", "RB": "r"}
+#: The foot points of a body with toes: heel, ball (under the metatarsal heads) and toe tip of each foot.
+ROLL_FOOT_POINTS = ("LH", "LB", "LT", "RH", "RB", "RT")
+#: With toes, each stage type of the pattern is one or two parts: (part, points on the ground, trailing point,
+#: leading point).  A single support rolls over the foot: flat (heel and ball down, the support from heel to
+#: ball), then heel-off (the rear foot pitched up about the ball, the toes flat: ball and tip down, the support
+#: from ball to tip).  In a double support the trailing foot stands on its forefoot (ball and tip), the leading
+#: one on its heel; standing, both feet stand on heel and ball.
+ROLL_STAGES = {
+    "LDS": (("", ("LH", "RB", "RT"), "RB", "LH"),),
+    "LSS": (("flat", ("LH", "LB"), "LH", "LB"), ("heel-off", ("LB", "LT"), "LB", "LT")),
+    "RDS": (("", ("LB", "LT", "RH"), "LB", "RH"),),
+    "RSS": (("flat", ("RH", "RB"), "RH", "RB"), ("heel-off", ("RB", "RT"), "RB", "RT")),
+    "LST": (("", ("LH", "LB", "RH", "RB"), "RH", "LB"),),
+    "RST": (("", ("LH", "LB", "RH", "RB"), "LH", "RB"),),
+}
 
 
 @dataclass(frozen=True)
@@ -65,6 +80,10 @@ class Stage:
     trailing: str
     leading: str
     no_slip: tuple[str, ...]
+    #: with toes, the part of its pattern stage (``flat``, ``heel-off``; "" for a stage of one part)
+    part: str = ""
+    #: the position of its stage type in the pattern (``index`` when every stage type is one stage)
+    pattern_index: int = -1
 
     @property
     def support(self) -> str:
@@ -90,9 +109,34 @@ def support_points(stage_list, stage_of, foot_points: dict[str, str]) -> tuple[l
     return trailing, leading
 
 
-def stages(pattern: tuple[str, ...] | list[str]) -> tuple[Stage, ...]:
-    """The stages of a stepping pattern (immutable, built once per pattern: the replay asks at every step)."""
-    return _stages(tuple(pattern))
+def stages(pattern: tuple[str, ...] | list[str], roll: bool = False) -> tuple[Stage, ...]:
+    """The stages of a stepping pattern (immutable, built once per pattern: the replay asks at every step).
+
+    ``roll``: a body with toes rolling over its feet (``ROLL_STAGES``: a single support in two parts, the
+    forefoot of the trailing foot in a double support).
+    """
+    return _roll_stages(tuple(pattern)) if roll else _stages(tuple(pattern))
+
+
+def _no_slip(contact: tuple[str, ...]) -> tuple[str, ...]:
+    """The points of ``contact`` whose x velocity is constrained: the rearmost point down of each foot.  With
+    both of a foot's points at zero height, a second point's x velocity equals the first's (on one rigid
+    segment, or, heel-off, on the toes flat about the ball): a second row would be exactly redundant."""
+    order = {p: k for k, p in enumerate(ROLL_FOOT_POINTS)}
+    out = {}
+    for p in sorted(contact, key=order.get):
+        out.setdefault(FOOT_OF[p], p)
+    return tuple(p for p in contact if p in out.values())
+
+
+@functools.lru_cache(maxsize=64)
+def _roll_stages(pattern: tuple[str, ...]) -> tuple[Stage, ...]:
+    out = []
+    for i, kind in enumerate(pattern):
+        for part, contact, trailing, leading in ROLL_STAGES[kind]:
+            free = tuple(p for p in ROLL_FOOT_POINTS if p not in contact)
+            out.append(Stage(len(out), kind, contact, free, trailing, leading, _no_slip(contact), part, i))
+    return tuple(out)
 
 
 @functools.lru_cache(maxsize=64)
@@ -103,7 +147,7 @@ def _stages(pattern: tuple[str, ...]) -> tuple[Stage, ...]:
         free = tuple(p for p in FOOT_POINTS if p not in contact)
         no_slip = tuple(p for p in contact
                         if not (p.endswith("T") and p[0] + "H" in contact))
-        out.append(Stage(i, kind, contact, free, trailing, leading, no_slip))
+        out.append(Stage(i, kind, contact, free, trailing, leading, no_slip, "", i))
     return tuple(out)
 
 

@@ -43,3 +43,28 @@ def test_footsteps_of_other_patterns_alternate_feet(pattern):
     for s in steps:
         for j in range(s.first, s.last + 1):
             assert any(p[0].lower() == s.foot for p in stages(pattern)[j].contact)
+
+
+def test_with_toes_a_single_support_rolls_over_the_ball_and_the_trailing_foot_stands_on_its_forefoot():
+    """The walk's pattern with ``roll``: each single support is a flat part (heel and ball down, support heel to
+    ball) and a heel-off part (ball and tip down, support ball to tip), handing over at the ball; each double
+    support has the trailing foot on ball and tip and the leading heel down, the heel-off part's support
+    overlapping it from ball to tip; one no-slip row per foot down; every stage knows its pattern stage.  The
+    control: without ``roll`` the stages are the paper's, one per stage type."""
+    from pipeline.model.stepping import hands_over, stages
+
+    pattern = ("LDS", "LSS", "RDS", "RSS", "LDS")
+    rolled = stages(pattern, roll=True)
+    assert [(s.kind, s.part) for s in rolled] == [("LDS", ""), ("LSS", "flat"), ("LSS", "heel-off"), ("RDS", ""),
+                                                  ("RSS", "flat"), ("RSS", "heel-off"), ("LDS", "")]
+    assert [s.pattern_index for s in rolled] == [0, 1, 1, 2, 3, 3, 4] and [s.index for s in rolled] == list(range(7))
+    flat, off = rolled[1], rolled[2]
+    assert (flat.contact, flat.trailing, flat.leading, flat.no_slip) == (("LH", "LB"), "LH", "LB", ("LH",))
+    assert (off.contact, off.trailing, off.leading, off.no_slip) == (("LB", "LT"), "LB", "LT", ("LB",))
+    assert set(off.free) == {"LH", "RH", "RB", "RT"}
+    ds = rolled[6]
+    assert (ds.trailing, ds.leading, set(ds.no_slip)) == ("RB", "LH", {"LH", "RB"})
+    assert hands_over(rolled) == [True, True, False, True, True, False]
+    plain = stages(pattern)
+    assert [s.kind for s in plain] == list(pattern) and all(s.part == "" for s in plain)
+    assert [s.pattern_index for s in plain] == list(range(5))
