@@ -33,10 +33,15 @@
 #     dorsiflexion 60 deg (1.05 rad, the bound of PredSim, Falisse et al. 2022,
 #     J R Soc Interface 19:20220068), above the 35-42 deg people reach in
 #     walking and the 38-49 deg those two models predict.
-#   MTP passive torque -k q - c qd, k = 25 N m/rad, c = 2 N m s/rad (Falisse et
-#     al. 2022; PredSim's settings_Falisse_et_al_2022.m): the toes carry no
-#     actuator (D'Hondt et al. 2024 model the toe muscles and fascia instead
-#     and find 1 N m/rad of the joint itself).
+#   MTP torque: actuated, strength 0.4 N m/kg, the order of the toe flexors'
+#     maximal moment about the MTP (Goldmann & Brueggemann 2012, J Anat
+#     221:187).  Not the passive spring-damper of PredSim (Falisse et al. 2022,
+#     J R Soc Interface 19:20220068: k = 25 N m/rad, c = 2 N m s/rad, no
+#     actuator), measured: the walk with it ends infeasible, the MTP torque
+#     about 110 N m off the spring's in the heel-off stages, where the forefoot
+#     carries the body and the toes must hold their share of it
+#     (docs/decisions.md#toes).  A passive joint stays possible in a model
+#     (``passive: {stiffness, damping}``).
 #   strength (N m per kg of body mass, scaled with the body's mass): the maximal
 #     voluntary torque of the joint's stronger direction, rounded: about 3 at
 #     hip, knee and ankle, about 1 at shoulder and elbow (adults; less for women
@@ -85,8 +90,8 @@ coordinates:
   - {name: l_shoulder, kind: hinge,   limits: [-1.05, 3.14], strength: 1.0}
   - {name: l_elbow,    kind: hinge,   limits: [0.0, 2.62], strength: 1.0}
   # MTP: positive = toes dorsiflexed (raised relative to the foot); passive (see Sources)
-  - {name: r_mtp,      kind: hinge,   limits: [-0.35, 1.05], passive: {stiffness: 25.0, damping: 2.0}}
-  - {name: l_mtp,      kind: hinge,   limits: [-0.35, 1.05], passive: {stiffness: 25.0, damping: 2.0}}
+  - {name: r_mtp,      kind: hinge,   limits: [-0.35, 1.05], strength: 0.4}
+  - {name: l_mtp,      kind: hinge,   limits: [-0.35, 1.05], strength: 0.4}
 
 # The floating base is the trunk; its origin is the hip joint centre (`hip`),
 # placed at (pelvis_x, pelvis_y) and rotated by `trunk`.  Children follow.

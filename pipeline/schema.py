@@ -130,6 +130,11 @@ class Reader:
             raise self.fail(field, f"expected an integer <= {high}, got {value}")
         return value
 
+    def boolean(self, value: Any, field: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(field, f"expected true or false, got {describe(value)}")
+        return value
+
     def string(self, value: Any, field: str, choices: list[str] | None = None) -> str:
         if not isinstance(value, str) or not value:
             raise self.fail(field, f"expected a non-empty string, got {describe(value)}")

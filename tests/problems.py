@@ -8,13 +8,37 @@ import functools
 import numpy as np
 
 
+@functools.lru_cache(maxsize=1)
+def passive_toes_model() -> str:
+    """A model file: human15 with passive MTP joints (PredSim's spring-damper, 25 N m/rad and 2 N m s/rad, no
+    actuator), the body on which the passive joint's terms apply."""
+    import tempfile
+    from pathlib import Path
+
+    import yaml
+
+    from pipeline.schema import read_yaml
+    from pipeline.model.body import TOE_COORDINATES, model_path
+
+    doc = read_yaml(model_path("human15"))
+    doc["name"] = "human15-passive"
+    for c in doc["coordinates"]:
+        if c["name"] in TOE_COORDINATES:
+            c.pop("strength")
+            c["passive"] = {"stiffness": 25.0, "damping": 2.0}
+    path = Path(tempfile.mkdtemp(prefix="gaitzmp-tests-")) / "human15-passive.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return str(path)
+
+
 @functools.lru_cache(maxsize=4)
-def small_problem(form: str = "per-sample", standing: bool = False):
+def small_problem(form: str = "per-sample", standing: bool = False, body: str = "human13"):
     """A 7-stage problem with a load, a carried object, a handle (held at the elbows: both kinds of its rows)
     and a slope, so that every term is non-trivial; its
     pattern ends in the mirror of its first stage, so its ends are steady and mirrored (``TaskStates``).
     ``standing``: the pattern starts and ends on standing stages (``LST ... RST``), so its ends are at rest
-    and the ZMP support rows at those changes are inequalities.
+    and the ZMP support rows at those changes are inequalities.  ``body``: the body model (``human15``: toes, its
+    single supports rolling over the feet, its passive MTP joints).
 
     Its 2.6 s keep random points near the initial guess away from a vanishing normal reaction, where the
     ZMP's division by it makes central differences (not the derivatives) inaccurate; the derivative cases
@@ -25,7 +49,7 @@ def small_problem(form: str = "per-sample", standing: bool = False):
     from pipeline.predict.steps import build_problem
     from pipeline.scenario.reader import parse_scenario
 
-    doc = {"name": "small", "ground": {"slope": 0.1},
+    doc = {"name": "small", "body": {"model": body}, "ground": {"slope": 0.1},
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
                      {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2},
                      {"points": ["r_elbow", "l_elbow"], "force": [-20.0, 4.0], "handle": 1.0}],
@@ -54,9 +78,9 @@ MAX_DRAWS = 50
 STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]
 
 
-def formulation_case(term_name: str, form: str = "per-sample", standing: bool = False):
-    def build(rng, body, kin):
-        problem, x0 = small_problem(form, standing)
+def formulation_case(term_name: str, form: str = "per-sample", standing: bool = False, body: str = "human13"):
+    def build(rng, _body, kin):
+        problem, x0 = small_problem(form, standing, body)
         lay = problem.layout
         for _ in range(MAX_DRAWS):      # a point whose normal reaction keeps away from 0 (see ``small_problem``)
             problem._cache = None
@@ -86,12 +110,18 @@ def formulation_case(term_name: str, form: str = "per-sample", standing: bool = 
 
 def formulation_cases() -> dict:
     """A derivative case per registered term (pipeline.formulation.REGISTRY), its integral form, the term on
-    the standing problem (``small_problem(standing=True)``), and the cost."""
+    the standing problem (``small_problem(standing=True)``), on the body with toes (``small_problem(body=
+    "human15")``: the terms of toes and rolling feet apply only there), and the cost."""
     from pipeline.formulation import terms
 
-    cases = {f"formulation.{cls.name}": formulation_case(cls.name) for cls in terms("cost") + terms("constraint")}
+    toes_only = {"passive_torque", "single_support_durations"}
+    every = terms("cost") + terms("constraint")
+    cases = {f"formulation.{cls.name}": formulation_case(cls.name) for cls in every if cls.name not in toes_only}
+    cases |= {f"formulation.toes.{cls.name}": formulation_case(cls.name, body="human15") for cls in every
+              if cls.name != "passive_torque"}
+    cases["formulation.toes.passive_torque"] = formulation_case("passive_torque", body=passive_toes_model())
     cases |= {f"formulation.{cls.name}_integral": formulation_case(f"{cls.name}_integral", "integral")
-              for cls in terms("constraint") if cls.sampled}
+              for cls in terms("constraint") if cls.sampled and cls.name not in toes_only}
     cases |= {f"formulation.standing.{cls.name}": formulation_case(cls.name, standing=True)
-              for cls in terms("cost") + terms("constraint")}
+              for cls in every if cls.name not in toes_only}
     return cases | {"formulation.cost": formulation_case("cost")}

@@ -56,7 +56,7 @@ class ReplayRecord:
     [m]; ``grf_ref`` (n, 2) planned ground reaction [N]; ``stage`` (n,);
     ``fell`` (n,) a non-foot geom touches the floor; ``friction`` (n,) the
     largest |F_t / F_n| of a contact carrying more than 1 % of body weight;
-    ``points`` (n, 4, 2) heel/toe sites (LH, LT, RH, RT) [m].
+    ``points`` (n, k, 2) foot point sites (``foot_keys``: LH, LT, RH, RT, and LB, RB with toes) [m].
     ``diverged_at_s``: when the replay was stopped because the motion could
     not be followed (a coordinate off its plan by more than
     ``DIVERGENCE_LIMIT``, or MuJoCo's accelerations blowing up); the records
@@ -79,7 +79,10 @@ class ReplayRecord:
     diverged_at_s: float | None = None
 
 
-FOOT_KEYS = ("LH", "LT", "RH", "RT")
+def foot_keys(body) -> tuple[str, ...]:
+    """The body's foot points in ``ReplayRecord.points`` order: ``LH``, ``LT``, ``RH``, ``RT`` (and ``LB``, ``RB``
+    on a body with toes)."""
+    return tuple(body.foot_points)
 
 
 #: Natural frequency of the tracking feedback [rad/s] (critically damped).
@@ -120,9 +123,10 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     ix, iy = (body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
     kp, kd = omega ** 2, 2.0 * omega
     floor = model.geom("floor").id
-    foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in FOOT_KEYS}
-    site_of = {k: model.site(body.foot_points[k]).id for k in FOOT_KEYS}
-    sites = [site_of[k] for k in FOOT_KEYS]
+    keys = foot_keys(body)
+    foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in keys}
+    site_of = {k: model.site(body.foot_points[k]).id for k in keys}
+    sites = [site_of[k] for k in keys]
     stage_of = plan.stage_at(t)
     sts = plan.stages
     weight = body.weight
@@ -132,7 +136,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     cop_moment = np.zeros(n + 1)
     fell = np.zeros(n + 1, bool)
     friction = np.zeros(n + 1)
-    points = np.zeros((n + 1, 4, 2))
+    points = np.zeros((n + 1, len(keys), 2))
     f6 = np.zeros(6)
     jacp = np.zeros((3, model.nv))
     diverged = None

@@ -76,9 +76,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from pipeline.app.run import optimize_to  # lazy
     from pipeline.scenario.reader import load_scenario  # lazy
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, body=args.body)
     check_positive("--max-iterations", args.max_iterations)
-    out = args.output or f"runs/{scenario.name}"
+    out = args.output or default_output(scenario.name, args.body)
     check_output(out, "directory")
     verbose, quiet = args.verbose, args.quiet
 
@@ -138,7 +138,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return code
     from pipeline.scenario.reader import load_scenario  # lazy
 
-    args.directory = args.output or f"runs/{load_scenario(args.scenario).name}"
+    args.directory = args.output or default_output(load_scenario(args.scenario, body=args.body).name, args.body)
     args.threshold = None
     code = _cmd_validate(args)
     try:
@@ -255,6 +255,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK if outcome.all_passed else EXIT_FAILED
 
 
+def default_output(name: str, body: str | None) -> str:
+    """The run directory of a scenario when none is given: ``runs/<name>``, ``runs/<name>-<body>`` with ``--body``
+    (so that one scenario on two bodies keeps both)."""
+    return f"runs/{name}" if body is None else f"runs/{name}-{Path(body).stem}"
+
+
 def _count(n: int, noun: str) -> str:
     """``1 point``, ``2 points``."""
     return f"{n} {noun}{'' if n == 1 else 's'}"
@@ -266,6 +272,8 @@ def _optimize_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("scenario", help="built-in scenario name or YAML file")
     p.add_argument("-o", "--output", help="output directory [runs/<name>]")
+    p.add_argument("--body", help="body model name or YAML file in place of the scenario's (e.g. human15, the "
+                   "body with toes) [scenario's]")
     p.add_argument("--backend", choices=list(BACKENDS), help="optimizer [scenario's]")
     p.add_argument("--max-iterations", type=int, help="iteration limit per continuation phase [scenario's]")
     p.add_argument("--check-gradients", action="store_true",

@@ -13,7 +13,6 @@ from pipeline.analysis.realism import TORQUE_JOINTS
 from pipeline.files.atomic import atomic_write_json, atomic_write_text
 from pipeline.files.formats import versioned
 from pipeline.model.body import STANDARD_GRAVITY
-from pipeline.model.stepping import footsteps
 from pipeline.model.zmp import carried_objects
 from pipeline.scenario.reader import VALIDATION_THRESHOLDS
 
@@ -33,8 +32,8 @@ def figure_columns(axes, scenarios) -> list[str]:
     names = dict.fromkeys([*axes, "index", *ROW_FIGURES])
     bodies: dict = {}
     for sc in scenarios:
-        names.update(dict.fromkeys(f"stage_duration_s[{i}]" for i in range(len(sc.pattern))))
-        names.update(dict.fromkeys(f"step_length_m[{i}]" for i in range(len(footsteps(sc.pattern)) - 1)))
+        names.update(dict.fromkeys(f"stage_duration_s[{i}]" for i in range(len(sc.stages))))
+        names.update(dict.fromkeys(f"step_length_m[{i}]" for i in range(len(sc.footsteps) - 1)))
         if sc.body_model not in bodies:
             bodies[sc.body_model] = sc.body().actuated
         actuated = bodies[sc.body_model]

@@ -20,7 +20,6 @@ from scipy.interpolate import BSpline
 from pipeline.errors import InputError
 from pipeline.files.formats import check_format_version
 from pipeline.model.body import Body
-from pipeline.model.stepping import stages
 from pipeline.scenario.data import Scenario
 from pipeline.scenario.reader import MAX_SAMPLES_PER_STAGE
 from pipeline.scenario.record import from_dict as scenario_from_dict
@@ -61,7 +60,7 @@ class Motion:
 
     @property
     def stages(self):
-        return stages(self.scenario.pattern)
+        return self.scenario.stages
 
     def state(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, qd, qdd at times t [s], each (n, 13) (t clipped to the motion)."""
@@ -95,7 +94,7 @@ def load_motion(directory) -> Motion:
     scenario = scenario_from_dict(result["scenario"], str(d / "result.json"))
     body = scenario.body()
     knots, ctrl, durations, per_stage = _read_solution(d / "solution.npz", body.n_coordinates,
-                                                       len(scenario.pattern))
+                                                       len(scenario.stages))
     return Motion(scenario, body, knots, ctrl, durations, per_stage, d, result)
 
 

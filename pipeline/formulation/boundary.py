@@ -3,7 +3,7 @@ the total time, the stage durations' bounds, and the task's end states."""
 
 from __future__ import annotations
 
-import itertools
+from functools import cached_property
 
 import numpy as np
 from scipy import sparse
@@ -117,15 +117,76 @@ class StageDurations(Constraint):
     def binding(self, ev) -> list[str]:
         """The stages that last the shortest or the longest the scenario allows (within 1 ms)."""
         pr, out = self.problem, []
-        bounds = pr.scenario.duration_bounds
-        for kind, (side, index) in itertools.product(("SS", "DS", "ST"), (("shortest", 0), ("longest", 1))):
-            if kind not in bounds:            # a Scenario made in Python may bound only the kinds its pattern has
-                continue
-            limit = bounds[kind][index]
-            at = [j for j, st in enumerate(pr.stages) if st.support == kind and abs(ev.durations[j] - limit) < 1e-3]
+        lo, hi = pr.duration_bounds()
+        for side, limit in (("shortest", lo), ("longest", hi)):
+            at = np.flatnonzero(np.abs(ev.durations - limit) < 1e-3)
+            for name in dict.fromkeys(pr.stages[j].name[1:] for j in at):
+                js = [int(j) for j in at if pr.stages[j].name[1:] == name]
+                out.append(f"{name} stages {', '.join(str(j) for j in js)} last the {side} the scenario allows "
+                           f"({limit[js[0]]:g} s)")
+        return out
+
+
+class SingleSupportDurations(Constraint):
+    """A rolling single support (two stages: flat, then heel-off; ``pipeline.model.stepping.ROLL_STAGES``) lasts
+    what the scenario allows a single support: ``lo <= T_{j+1} - T_{j-1} <= hi`` [s] for its flat part ``j`` (and
+    heel-off part ``j + 1``; ``T_{-1} = 0``).  Each part alone is bounded by ``StageDurations``.
+
+    Linear rows of two entries (one when the flat part is the first stage), at the flat part's first sample.
+    """
+
+    name, unit = "single_support_durations", "s"
+    order = 86
+    scale, tolerance = 1e-2, 1e-6
+
+    @classmethod
+    def applies(cls, problem) -> bool:
+        return any(st.part == "flat" for st in problem.stages)
+
+    @cached_property
+    def _flat(self) -> np.ndarray:
+        """Stage index of each rolling single support's flat part."""
+        return np.array([j for j, st in enumerate(self.problem.stages) if st.part == "flat"], int)
+
+    def rows(self):
+        first = np.flatnonzero(self.problem.samples.p == 0)
+        return first[self._flat]
+
+    def structure(self):
+        t0 = self.problem.layout.time_slice.start
+        return [np.arange(t0 + max(j - 1, 0), t0 + j + 2) for j in self._flat]
+
+    def bounds(self):
+        lo, hi = self.problem.scenario.duration_bounds["SS"]
+        n = len(self._flat)
+        return np.full(n, lo), np.full(n, hi)
+
+    def evaluate(self, ev):
+        lay, flat = self.problem.layout, self._flat
+        c = lay.time_slice.start
+        end = ev.x[c + flat + 1]
+        start = np.where(flat > 0, ev.x[c + np.maximum(flat - 1, 0)], 0.0)
+        cols, vals, indptr = [], [], [0]
+        for j in flat:
+            if j > 0:
+                cols.append(c + j - 1)
+                vals.append(-1.0)
+            cols.append(c + j + 1)
+            vals.append(1.0)
+            indptr.append(len(cols))
+        jac = sparse.csr_array((np.array(vals), np.array(cols, int), np.array(indptr)), shape=(len(flat), lay.n))
+        return TermValue(end - start, jac, self.rows())
+
+    def binding(self, ev) -> list[str]:
+        """The rolling single supports that last the shortest or the longest the scenario allows (within 1 ms)."""
+        lo, hi = self.problem.scenario.duration_bounds["SS"]
+        value = self.evaluate(ev).value
+        out = []
+        for side, limit in (("shortest", lo), ("longest", hi)):
+            at = [str(j) for j, v in zip(self._flat, value, strict=True) if abs(v - limit) < 1e-3]
             if at:
-                out.append(f"{kind} stages {', '.join(str(j) for j in at)} last the {side} the scenario allows "
-                           f"({limit:g} s)")
+                out.append(f"the single supports of stages {', '.join(at)} (with their heel-off) last the {side} "
+                           f"the scenario allows ({limit:g} s)")
         return out
 
 

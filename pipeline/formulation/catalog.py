@@ -8,7 +8,7 @@ same list.  A term of one's own is one class and one ``register(cls)`` line.
 
 from __future__ import annotations
 
-from pipeline.formulation.boundary import Boundary, StageDurations, TaskStates, TotalTime
+from pipeline.formulation.boundary import Boundary, SingleSupportDurations, StageDurations, TaskStates, TotalTime
 from pipeline.formulation.carry import TrunkClearance
 from pipeline.formulation.contact import Clearance, NoSlip, StanceHeight
 from pipeline.formulation.costs import ComAccelerationCost, PostureCost, SmoothnessCost, StabilityCost
@@ -22,7 +22,8 @@ from pipeline.formulation.term import register, terms
 #: The costs (Eq. 15-16 and the regularizations) and the constraints (Eq. 18-21 and their companions).
 BUILT_IN = (StabilityCost, SmoothnessCost, ComAccelerationCost, EffortCost, PostureCost,
             ZMPSupport, NormalForce, Friction, StanceHeight, NoSlip, Clearance, Boundary, StrengthLimit,
-            TotalTime, StageDurations, TrunkClearance, HandleGrip, TaskStates, PassiveTorque)
+            TotalTime, StageDurations, TrunkClearance, HandleGrip, TaskStates, PassiveTorque,
+            SingleSupportDurations)
 
 for _cls in BUILT_IN:
     register(_cls)

@@ -14,6 +14,7 @@ import numpy as np
 
 from pipeline.formulation.options import stance_allowance
 from pipeline.formulation.term import Constraint, TermValue
+from pipeline.model.stepping import FOOT_OF
 
 if TYPE_CHECKING:
     from pipeline.formulation.dense import DenseGrid
@@ -157,13 +158,22 @@ class Clearance(_PointRows):
         rows, names = self._layout()
         lows = np.empty(len(rows))
         n_st = len(pr.stages)
+        def aloft(k, point):
+            """Free in stage ``k`` with its foot not standing on two other points (a toe tip beside a flat
+            rear foot, heel and ball down, lies on the ground: it clears nothing)."""
+            stage = pr.stages[k]
+            return point in stage.free and sum(FOOT_OF[p] == FOOT_OF[point] for p in stage.contact) < 2
+
         for i, (n, point) in enumerate(zip(rows, names, strict=True)):
             j = pr.samples.stage[n]
+            if not aloft(j, point):
+                lows[i] = 0.0
+                continue
             first = j
-            while first > 0 and point in pr.stages[first - 1].free:
+            while first > 0 and aloft(first - 1, point):
                 first -= 1
             last = j
-            while last < n_st - 1 and point in pr.stages[last + 1].free:
+            while last < n_st - 1 and aloft(last + 1, point):
                 last += 1
             s = (j - first + pr.samples.p[n] / pr.samples.per_stage) / (last - first + 1)
             open_start = first == 0          # in the air before the motion starts: no lift-off here

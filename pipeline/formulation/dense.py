@@ -18,7 +18,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from pipeline.model.bspline import DEGREE
-from pipeline.model.stepping import FOOT_POINTS, support_points
+from pipeline.model.stepping import support_points
 from pipeline.model.torques import joint_torques
 
 if TYPE_CHECKING:
@@ -53,14 +53,20 @@ class DenseGrid:
 
     @cached_property
     def feet(self):
-        """Positions and velocities of the foot points (``FOOT_POINTS`` order along the second axis)."""
+        """Positions and velocities of the foot points (``foot_keys`` order along the second axis)."""
         pr = self.problem
         kin = pr.kin
-        return kin.evaluate(self.q, self.qd, points=np.array([kin.index[pr.body.foot_points[k]] for k in FOOT_POINTS]))
+        return kin.evaluate(self.q, self.qd, points=np.array([kin.index[pr.body.foot_points[k]]
+                                                              for k in self.foot_keys]))
+
+    @cached_property
+    def foot_keys(self) -> tuple[str, ...]:
+        """The body's foot points (``LH``, ``LT``, ``RH``, ``RT``, and ``LB``, ``RB`` on a body with toes)."""
+        return tuple(self.problem.body.foot_points)
 
     def foot(self, key: str) -> int:
-        """The column of a foot point (``LH``, ``LT``, ``RH``, ``RT``) in ``feet``."""
-        return FOOT_POINTS.index(key)
+        """The column of a foot point (``LH``, ``LT``, ``RH``, ``RT``, ``LB``, ``RB``) in ``feet``."""
+        return self.foot_keys.index(key)
 
     def support(self) -> tuple[np.ndarray, np.ndarray]:
         """The base of support's rear and front edge x at each instant [m]."""
@@ -72,7 +78,7 @@ class DenseGrid:
     def listed(self, field: str, values: np.ndarray) -> float | None:
         """The largest of ``values`` (instants, foot points) over the foot points the stage at each instant
         lists in ``field`` (a ``Stage`` field: ``contact``, ``no_slip``, ``free``); None when none does."""
-        per_stage = np.array([[p in getattr(st, field) for p in FOOT_POINTS] for st in self.problem.stages])
+        per_stage = np.array([[p in getattr(st, field) for p in self.foot_keys] for st in self.problem.stages])
         mask = per_stage[self.stage]                                         # (instants, foot points)
         return float(values[mask].max()) if mask.any() else None
 

@@ -15,7 +15,6 @@ from pipeline.formulation.layout import Layout, Samples, samples_per_stage
 from pipeline.formulation.options import CONSTRAINT_FORMS, Options
 from pipeline.formulation.term import PHASES, REGISTRY, Constraint, Cost, NonFiniteError, TermValue, stack_rows, terms
 from pipeline.model.kinematics import Kinematics
-from pipeline.model.stepping import stages
 from pipeline.model.zmp import ZMPModel
 
 if TYPE_CHECKING:
@@ -37,7 +36,7 @@ class Problem:
         self.options = options or Options()
         if self.options.constraint_form not in CONSTRAINT_FORMS:
             raise ValueError(f"constraint_form must be one of {CONSTRAINT_FORMS}, got {self.options.constraint_form!r}")
-        self.stages = stages(scenario.pattern)
+        self.stages = scenario.stages
         self.layout = Layout(len(self.stages), self.options.spans_per_stage, self.body.n_coordinates)
         self.samples = Samples.build(len(self.stages), self.options.spans_per_stage,
                                      samples_per_stage(scenario.samples_per_stage, self.options.spans_per_stage))
@@ -146,9 +145,8 @@ class Problem:
 
     def duration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bound of each stage's duration (S,) [s] (the scenario's, per support kind)."""
-        b = self.scenario.duration_bounds
-        return (np.array([b[st.support][0] for st in self.stages]),
-                np.array([b[st.support][1] for st in self.stages]))
+        lo, hi = np.array([st.duration_bounds(self.scenario.duration_bounds) for st in self.stages]).T
+        return lo, hi
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on x: joint limits on control points (B-spline convex hull).  The end times have none of

@@ -185,6 +185,11 @@ class Body:
         return np.array([seg.mass for seg in self.segments])
 
     @property
+    def toes(self) -> bool:
+        """Whether each foot has a toe segment on a metatarsophalangeal hinge (``TOE_COORDINATES``)."""
+        return all(c in self.coordinates for c in TOE_COORDINATES)
+
+    @property
     def actuated(self) -> tuple[str, ...]:
         """The joints an actuator drives: every coordinate but the root's and the passive joints."""
         return tuple(c for c in self.coordinates if c not in ROOT_COORDINATES and c not in self.passive)

@@ -54,7 +54,8 @@ def two_links(base: np.ndarray, target: np.ndarray, l1: float, l2: float, bend: 
 
 @dataclass
 class Geometry:
-    """Limb lengths and foot points of a body [m]."""
+    """Limb lengths and foot points of a body [m]: the foot points in the (rear) foot's frame, the toe tip with
+    the toes straight (``mtp = 0``); ``ball`` (the MTP hinge on the sole) None on a rigid foot."""
 
     thigh: float
     shank: float
@@ -63,13 +64,16 @@ class Geometry:
     heel: np.ndarray
     toe: np.ndarray
     trunk: float
+    ball: np.ndarray | None = None
 
     @classmethod
     def of(cls, body: Body) -> Geometry:
         def length(point):
             return float(np.linalg.norm(body.local_point(point)))
+        ball = body.local_point("r_ball") if body.toes else None
+        toe = body.local_point("r_toe") + (ball if ball is not None else 0.0)
         return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
-                   body.local_point("r_heel"), body.local_point("r_toe"), length("shoulder"))
+                   body.local_point("r_heel"), toe, length("shoulder"), ball)
 
 
 def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landing: float, pushoff: float,
@@ -79,7 +83,9 @@ def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landin
 
     ``plan`` is ``("flat", ankle)``; ``("heel", heel point)``: rolling about the heel from ``landing`` to flat;
     ``("toe", toe point)``: rolling about the toe from flat to ``pushoff``; ``("rock", toe point)``: the heel
-    raised to ``pushoff`` and lowered again; or ``("swing", lift ankle, land ankle, lift time, land time, lift
+    raised to ``pushoff`` and lowered again; ``("ball", ball point, start time, end time, angle, rock)``: a foot
+    with toes rolling about its ball, the rear foot pitched from flat to ``angle`` (and back, ``rock``) over the
+    times given, the toes flat; or ``("swing", lift ankle, land ankle, lift time, land time, lift
     angle, land angle)``: a smooth arc between them, ``clearance`` [m] above the straight path at mid-swing.
     """
     kind, *rest = plan
@@ -91,6 +97,11 @@ def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landin
     if kind in ("toe", "rock"):
         phi = pushoff * (smoothsteps(u) if kind == "toe" else 16.0 * u ** 2 * (1.0 - u) ** 2)
         return rest[0] - rotated(phi, geo.toe), phi
+    if kind == "ball":
+        ball, t0, t1, angle, rock = rest
+        v = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+        phi = angle * (16.0 * v ** 2 * (1.0 - v) ** 2 if rock else smoothsteps(v))
+        return ball - rotated(phi, geo.ball), phi
     lift, land, t_lift, t_land, lift_angle, land_angle = rest
     v = (t - t_lift) / (t_land - t_lift)
     sm = smoothsteps(v)

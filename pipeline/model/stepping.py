@@ -49,6 +49,15 @@ ROLL_STAGES = {
     "RST": (("", ("LH", "LB", "RH", "RB"), "LH", "RB"),),
 }
 
+#: A part of a rolling single support lasts from ``PART_SHARE[0]`` of the shortest single support to
+#: ``PART_SHARE[1]`` of the longest the scenario allows (``Stage.duration_bounds``); the two parts together
+#: keep the single support's own bounds (``pipeline.formulation.boundary.SingleSupportDurations``).
+PART_SHARE = (0.2, 0.8)
+#: The template's share of a single support on the flat foot: the heel rises at about half of it (Perry and
+#: Burnfield, Gait Analysis, 2010: heel rise at the start of terminal stance, 31 % of the cycle, single
+#: support from 12 to 50 %).
+FLAT_SHARE = 0.5
+
 
 @dataclass(frozen=True)
 class Stage:
@@ -89,6 +98,17 @@ class Stage:
     def support(self) -> str:
         """``"DS"`` (double support), ``"SS"`` (single support) or ``"ST"`` (standing on both flat feet)."""
         return self.kind[1:]
+
+    @property
+    def name(self) -> str:
+        """The stage type, with its part when it is one (``LSS`` or ``LSS/heel-off``)."""
+        return f"{self.kind}/{self.part}" if self.part else self.kind
+
+    def duration_bounds(self, bounds: dict) -> tuple[float, float]:
+        """Shortest and longest duration [s] of this stage under the scenario's bounds per support kind
+        (``PART_SHARE`` of them for a part of a single support)."""
+        lo, hi = bounds[self.support]
+        return (PART_SHARE[0] * lo, PART_SHARE[1] * hi) if self.part else (lo, hi)
 
 
 def hands_over(stage_list) -> list[bool]:
@@ -166,13 +186,14 @@ class Footstep:
 
 
 def footsteps(pattern) -> tuple[Footstep, ...]:
-    """Foot placements implied by a pattern, ordered along the direction of travel.
+    """Foot placements implied by a pattern (stage types) or a stage list (``stages``: the stage indices are
+    its own), ordered along the direction of travel.
 
     Placements are ranked by the stage in which they begin; two placements
     already down in the first stage are ranked by the first stage's trailing
     and leading points (the trailing point's foot is behind).
     """
-    sts = stages(pattern)
+    sts = tuple(pattern) if pattern and isinstance(pattern[0], Stage) else stages(pattern)
     spans = []
     for foot in ("l", "r"):
         down = [any(FOOT_OF[p] == foot for p in st.contact) for st in sts]

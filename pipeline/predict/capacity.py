@@ -61,7 +61,7 @@ def check_fits(scenario, available: float | None = None) -> None:
     available = available_bytes() if available is None else available
     if available is None:
         return
-    n, per_stage = len(scenario.pattern), scenario.samples_per_stage
+    n, per_stage = len(scenario.stages), scenario.samples_per_stage
     need, budget = estimated_bytes(n, per_stage), USABLE_SHARE * available
     if need <= budget:
         return

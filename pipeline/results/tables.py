@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.model.stepping import FOOT_OF, footsteps
+from pipeline.model.stepping import FOOT_OF
 
 
 def step_lengths(problem, ev) -> list[float]:
@@ -18,7 +18,7 @@ def step_lengths(problem, ev) -> list[float]:
     body = problem.body
     foot_len = float(body.local_point("r_toe")[0] - body.local_point("r_heel")[0])
     positions = []
-    for step in footsteps(problem.scenario.pattern):
+    for step in problem.scenario.footsteps:
         xs = []
         for n, j in enumerate(problem.samples.stage):
             if not step.first <= j <= step.last:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from pipeline.model.body import Body, load_body
+from pipeline.model.stepping import Footstep, Stage, footsteps, stages
 from pipeline.model.zmp import AppliedLoad, carried_objects
 
 
@@ -39,10 +41,29 @@ class Scenario:
     optimizer: dict = field(default_factory=dict)
     formulation: dict = field(default_factory=dict)
     validation: dict = field(default_factory=dict)
+    #: on a body with toes, whether each single support rolls over the foot (a flat part, then a heel-off
+    #: part on the forefoot; ``stepping.ROLL_STAGES``); a rigid foot ignores it
+    roll: bool = True
 
     def body(self) -> Body:
         """The body model scaled to this scenario's mass and height."""
         return load_body(self.body_model, self.mass, self.height)
+
+    @cached_property
+    def rolls(self) -> bool:
+        """Whether the stages roll over the feet: ``roll`` on a body with toes."""
+        return self.roll and self.body().toes
+
+    @cached_property
+    def stages(self) -> tuple[Stage, ...]:
+        """The stages of the problem: one per pattern stage, or, when the feet roll (``rolls``), a single
+        support's two parts (``stepping.stages``)."""
+        return stages(self.pattern, roll=self.rolls)
+
+    @cached_property
+    def footsteps(self) -> tuple[Footstep, ...]:
+        """The foot placements, their first and last stages indices into ``stages``."""
+        return footsteps(self.stages)
 
 
 def describe_loads(loads) -> str:

@@ -13,6 +13,7 @@ optional; defaults in brackets)::
       pattern: [LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]
       duration_bounds: {DS: [0.05, 0.4], SS: [0.3, 0.9], ST: [0.3, 1.5]}   # s; ST: standing stages
       total_time: 2.6                                       # s, or null = free
+      roll: true                    # [true] a body with toes rolls over its feet (heel-off); false: flat-footed
     boundary:
       - {point: l_toe, at: start, x: 0.0}
       - {point: l_toe, at: end, x: 2.0}                     # x, y or both [m]
@@ -108,10 +109,15 @@ def scenario_path(name_or_path: str) -> Path:
                      + ", ".join(builtin_names()))
 
 
-def load_scenario(name_or_path: str) -> Scenario:
-    """Read and validate a scenario; every problem is one InputError line."""
+def load_scenario(name_or_path: str, body: str | None = None) -> Scenario:
+    """Read and validate a scenario; every problem is one InputError line.  ``body``: a body model (name or YAML
+    file) in place of the scenario's ``body.model`` (its mass and height kept), checked as if the file said it."""
     path = scenario_path(name_or_path)
-    return parse_scenario(read_yaml(path), str(path))
+    doc = read_yaml(path)
+    if body is not None and isinstance(doc, dict):
+        given = doc.get("body") or {}
+        doc = {**doc, "body": {**(given if isinstance(given, dict) else {}), "model": body}}
+    return parse_scenario(doc, str(path))
 
 
 def parse_scenario(doc: object, source: str) -> Scenario:
@@ -135,7 +141,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     friction = r.number(ground.get("friction", 1.0), "ground.friction", 0.0, 10.0, low_open=True)
 
     loads = parse_loads(r, top.get("loads", []) or [], body)
-    pattern, bounds, total = _parse_stepping(r, top["stepping"])
+    pattern, bounds, total, roll = _parse_stepping(r, top["stepping"])
     boundary = tuple(parse_boundary(r, item, f"boundary[{i}]", body)
                      for i, item in enumerate(r.sequence(top["boundary"], "boundary", min_length=1)))
     _unique_targets(r, boundary)
@@ -149,7 +155,7 @@ def parse_scenario(doc: object, source: str) -> Scenario:
     return Scenario(name=name, source=source, body_model=model, mass=body.mass, height=body.height,
                     slope=slope, friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds,
                     total_time=total, boundary=boundary, boundary_states=states, samples_per_stage=samples,
-                    optimizer=optimizer, formulation=formulation, validation=validation)
+                    optimizer=optimizer, formulation=formulation, validation=validation, roll=roll)
 
 
 def parse_optimizer(r: Reader, doc: object, field: str, complete: bool = False) -> dict:
@@ -270,11 +276,11 @@ def parse_formulation(r: Reader, doc: object, coordinates: tuple[str, ...], fiel
 
 
 def _parse_stepping(r: Reader, doc: object):
-    d = r.mapping(doc, "stepping", {"pattern", "duration_bounds", "total_time"}, {"pattern"})
+    d = r.mapping(doc, "stepping", {"pattern", "duration_bounds", "total_time", "roll"}, {"pattern"})
     pattern = parse_pattern(r, d["pattern"], "stepping.pattern")
     bounds = parse_duration_bounds(r, d.get("duration_bounds", {}), "stepping.duration_bounds")
     total = parse_total_time(r, d.get("total_time"), "stepping.total_time", pattern, bounds)
-    return pattern, bounds, total
+    return pattern, bounds, total, r.boolean(d.get("roll", True), "stepping.roll")
 
 
 def parse_pattern(r: Reader, value: object, field: str) -> tuple[str, ...]:

@@ -73,7 +73,8 @@ def from_dict(d: dict, source: str) -> Scenario:
     return Scenario(name=name, source=source, body_model=model, mass=mass, height=height, slope=slope,
                     friction=friction, loads=loads, pattern=pattern, duration_bounds=bounds, total_time=total,
                     boundary=boundary, boundary_states=states, samples_per_stage=samples, optimizer=optimizer,
-                    formulation=formulation, validation=validation)
+                    formulation=formulation, validation=validation,
+                    roll=r.boolean(doc["roll"], "scenario.roll"))
 
 
 def _resolved_load(r: Reader, item: object, f: str, body: Body) -> AppliedLoad:

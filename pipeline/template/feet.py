@@ -12,13 +12,16 @@ import bisect
 
 import numpy as np
 
-from pipeline.model.limbs import foot_motion, rot
+from pipeline.model.limbs import foot_motion, rot, smoothsteps
 from pipeline.model.stepping import FOOT_OF, require_forward
 
 #: Template parameters (how they were chosen: docs/decisions.md#initial-guess).
 LANDING_FOOT_ANGLE = 0.20      # toe up at heel strike [rad]
 PUSHOFF_FOOT_ANGLE = -0.50     # heel up at toe-off [rad]: 29 deg; a person's foot stands about 65 deg to the floor
                                # there (Winter's angles); steeper bends the stance knee past 10 deg (docs/decisions.md)
+ROLL_PUSHOFF_ANGLE = -0.60    # heel up at toe-off on a foot with toes [rad]: 34 deg, the toes flat, the MTP as
+                               # much dorsiflexed (people: about 35-50 deg at toe-off; docs/decisions.md)
+TOES_RELAX = 0.3               # the lifted toes straighten over this fraction of the swing
 SWING_CLEARANCE = 0.05         # ankle lift at mid-swing above the straight path [m]
 NOMINAL_STEP = 0.30            # step length prior [fraction of body height]
 REACH_FRACTION = 0.6           # hand target this fraction of the arm's length ahead of the shoulder
@@ -61,20 +64,31 @@ class FootPlan:
     def _foot_plan(self, side: str, j: int) -> tuple:
         """What foot ``side`` does in stage ``j``, with the constants of ``feet``: ``("flat", ankle)``,
         ``("heel", heel point)``, ``("toe", toe point)`` (rolling about it), ``("rock", toe point)`` (heel
-        up and down again) or ``("swing", lift ankle, land ankle, lift time, land time, lift angle, land
-        angle)`` (cached per stage and foot placement)."""
+        up and down again), on a foot with toes ``("ball", ...)`` (``limbs.foot_motion``), or ``("swing", lift
+        ankle, land ankle, lift time, land time, lift angle, land angle)`` (cached per stage and foot placement)."""
         key = (side, j, self.origin, self.step)
         if key in self._plan_cache:
             return self._plan_cache[key]
         mine = [s for s in self.steps if s.foot == side]
         here = [s for s in mine if s.first <= j <= s.last]
+        rolls = self.scenario.rolls
         if here:
             heel_x = self._heel(here[0].order)
-            down = {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side}
-            if down == {"H", "T"}:
+            down = self._down(side, j)
+            if self._flat(side, j):
                 plan = ("flat", np.array([heel_x, 0.0]) - self.geo.heel)
             elif down == {"H"}:
                 plan = ("heel", np.array([heel_x, 0.0]))
+            elif rolls:
+                # on the forefoot: roll about the ball over the placement's run of forefoot stages
+                first = last = j
+                while first > here[0].first and self._forefoot(side, first - 1):
+                    first -= 1
+                while last < here[0].last and self._forefoot(side, last + 1):
+                    last += 1
+                rock = last < here[0].last
+                ball = np.array([heel_x + self.geo.ball[0] - self.geo.heel[0], 0.0])
+                plan = ("ball", ball, self.times[first], self.times[last + 1], ROLL_PUSHOFF_ANGLE, rock)
             else:
                 # the heel comes down again in the placement's next stage: raise it and lower it
                 back = j < here[0].last and self._flat(side, j + 1)
@@ -86,24 +100,66 @@ class FootPlan:
             order_after = after[0].order if after else before[-1].order + 2
             t_lift = self.times[before[-1].last + 1] if before else -self.durations[0]
             t_land = self.times[after[0].first] if after else self.times[-1] + self.durations[-1]
-            lift_angle = 0.0 if before and self._flat(side, before[-1].last) else PUSHOFF_FOOT_ANGLE
+            pushoff = ROLL_PUSHOFF_ANGLE if rolls else PUSHOFF_FOOT_ANGLE
+            lift_angle = 0.0 if before and self._flat(side, before[-1].last) else pushoff
             land_angle = 0.0 if after and self._flat(side, after[0].first) else LANDING_FOOT_ANGLE
-            lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])
-                    - rot(lift_angle) @ self.geo.toe)
+            if rolls:                   # off the ball, the toes flat
+                lift = (np.array([self._heel(order_before) + self.geo.ball[0] - self.geo.heel[0], 0.0])
+                        - rot(lift_angle) @ self.geo.ball)
+            else:
+                lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])
+                        - rot(lift_angle) @ self.geo.toe)
             land = np.array([self._heel(order_after), 0.0]) - rot(land_angle) @ self.geo.heel
             plan = ("swing", lift, land, t_lift, t_land, lift_angle, land_angle)
         self._plan_cache[key] = plan
         return plan
 
+    def _down(self, side: str, j: int) -> set[str]:
+        """The points of foot ``side`` on the ground in stage ``j`` (``H``, ``B``, ``T``)."""
+        return {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side}
+
+    def _forefoot(self, side: str, j: int) -> bool:
+        """Whether foot ``side`` stands on its forefoot in stage ``j`` (ball down, heel up)."""
+        down = self._down(side, j)
+        return "B" in down and "H" not in down
+
     def _flat(self, side: str, j: int) -> bool:
-        """Whether both points of foot ``side`` are on the ground in stage ``j``."""
-        return {p[1] for p in self.stages[j].contact if FOOT_OF[p] == side} == {"H", "T"}
+        """Whether foot ``side`` stands flat in stage ``j``: heel and toe down (heel and ball, with toes)."""
+        return self._down(side, j) >= ({"H", "B"} if self.scenario.rolls else {"H", "T"})
+
+    def toes(self, side: str, t: np.ndarray) -> np.ndarray:
+        """The MTP angle [rad] of foot ``side`` at the times ``t`` (n,): the toes flat on the ground while the foot
+        rolls about its ball (``mtp = -phi``), straightening early in the swing that follows, else straight."""
+        t = np.asarray(t, float)
+        out = np.zeros(len(t))
+        if not self.scenario.rolls:
+            return out
+        j = self._stages(t)
+        for stage in np.unique(j):
+            m = j == stage
+            plan = self._foot_plan(side, int(stage))
+            if plan[0] == "ball":
+                _, phi = self.feet(side, t[m])
+                out[m] = -phi
+            elif plan[0] == "swing":
+                _, _, t_lift, t_land, lift_angle, _ = plan[1:]
+                v = np.clip((t[m] - t_lift) / (TOES_RELAX * (t_land - t_lift)), 0.0, 1.0)
+                out[m] = -lift_angle * (1.0 - smoothsteps(v))
+        return out
 
     def foot_point(self, point: str, t: float) -> np.ndarray:
         """Position of a foot point (``l_heel`` etc.) at time t [m]."""
         side, what = point.split("_")
         ankle, phi = self.foot(side, t)
-        return ankle + rot(phi) @ (self.geo.heel if what == "heel" else self.geo.toe)
+        if what == "heel":
+            return ankle + rot(phi) @ self.geo.heel
+        if self.geo.ball is None:
+            return ankle + rot(phi) @ self.geo.toe
+        ball = ankle + rot(phi) @ self.geo.ball
+        if what == "ball":
+            return ball
+        mtp = float(self.toes(side, np.array([float(t)]))[0])
+        return ball + rot(phi + mtp) @ (self.geo.toe - self.geo.ball)
 
     def support_centre(self, t: float) -> float:
         st = self.stages[self._stage(t)]

@@ -45,7 +45,7 @@ from pipeline.model.body import Body
 from pipeline.model.bspline import basis_samples, fit_control_points
 from pipeline.model.kinematics import Kinematics
 from pipeline.model.limbs import Geometry, hand_target, two_links
-from pipeline.model.stepping import FOOT_OF, footsteps, stages
+from pipeline.model.stepping import FLAT_SHARE, FOOT_OF, stages
 from pipeline.model.zmp import ZMPModel
 from pipeline.scenario.data import Scenario
 from pipeline.template.balance import Balance
@@ -67,9 +67,13 @@ def initial_durations(scenario: Scenario) -> np.ndarray:
     lo = np.array([scenario.duration_bounds[k][0] for k in kinds])
     hi = np.array([scenario.duration_bounds[k][1] for k in kinds])
     if scenario.total_time is None:
-        return np.clip(nominal, lo, hi)
-    scale = brentq(lambda c: np.clip(c * nominal, lo, hi).sum() - scenario.total_time, 1e-6, 1e3)
-    return np.clip(scale * nominal, lo, hi)
+        per_pattern = np.clip(nominal, lo, hi)
+    else:
+        scale = brentq(lambda c: np.clip(c * nominal, lo, hi).sum() - scenario.total_time, 1e-6, 1e3)
+        per_pattern = np.clip(scale * nominal, lo, hi)
+    # a rolling single support's parts share it (FLAT_SHARE)
+    share = {"": 1.0, "flat": FLAT_SHARE, "heel-off": 1.0 - FLAT_SHARE}
+    return np.array([per_pattern[st.pattern_index] * share[st.part] for st in scenario.stages])
 
 
 class Template(FootPlan, Balance):
@@ -81,11 +85,11 @@ class Template(FootPlan, Balance):
         self.scenario, self.body = scenario, body
         self.geo = Geometry.of(body)
         self.kin = Kinematics(body)
-        self.stages = stages(scenario.pattern)
+        self.stages = scenario.stages
         self.durations = np.asarray(durations, float)
         self.times = np.concatenate([[0.0], np.cumsum(self.durations)])
         self._time_list = self.times.tolist()          # for scalar lookups (``_stage``)
-        self.steps = footsteps(scenario.pattern)
+        self.steps = scenario.footsteps
         self.foot_len = float(self.geo.toe[0] - self.geo.heel[0])
         self.world_down = -scenario.slope           # angle of the plumb line in the ground frame
         self.zmp_model = ZMPModel.on_slope(self.kin, scenario.slope, scenario.loads)
@@ -163,6 +167,8 @@ class Template(FootPlan, Balance):
             q[:, ix(f"{side}_hip")] = a1 - trunk
             q[:, ix(f"{side}_knee")] = a2 - a1
             q[:, ix(f"{side}_ankle")] = phi - a2
+            if body.toes:
+                q[:, ix(f"{side}_mtp")] = self.toes(side, t)
         shoulder = hip + self.geo.trunk * np.array([-np.sin(trunk), np.cos(trunk)])
         mean_ankle = 0.5 * (ankles["r"] + ankles["l"])
         for side in ("r", "l"):

@@ -246,12 +246,13 @@ def toes_doc():
 
 
 def test_the_body_with_toes_is_human13_with_each_foot_split_at_the_ball(toes_doc):
-    """human15: human13's 13 coordinates, then the two passive MTP hinges; the same mass and, with every angle
-    zero, the same named points (the ball added), the same foot centre of mass; the MTP joints carry no
-    strength and no actuator."""
+    """human15: human13's 13 coordinates, then the two MTP hinges (actuated, with a small strength); the same mass
+    and, with every angle zero, the same named points (the ball added), the same foot centre of mass."""
     toes, rigid = parse_body(toes_doc, "human15.yaml"), load_body("human13")
     assert toes.coordinates == COORDINATES + ("r_mtp", "l_mtp")
-    assert toes.actuated == rigid.actuated and set(toes.passive) == {"r_mtp", "l_mtp"}
+    assert toes.actuated == rigid.actuated + ("r_mtp", "l_mtp") and not toes.passive
+    assert toes.toes and not rigid.toes
+    assert toes.strength()[-2:] == pytest.approx([0.4 * toes.mass] * 2)
     assert toes.mass == rigid.mass and sum(s.mass for s in toes.segments) == pytest.approx(toes.mass)
     assert toes.foot_points == {**rigid.foot_points, "LB": "l_ball", "RB": "r_ball"}
     kin, kin13 = Kinematics(toes), Kinematics(rigid)
@@ -263,8 +264,10 @@ def test_the_body_with_toes_is_human13_with_each_foot_split_at_the_ball(toes_doc
 
 
 @pytest.mark.parametrize("change, field, text", [
-    (lambda d: d["coordinates"][13].update(strength=1.0), "coordinates[13].passive", "without a strength"),
-    (lambda d: d["coordinates"][13]["passive"].update(stiffness=-1.0), "coordinates[13].passive.stiffness", ""),
+    (lambda d: d["coordinates"][13].update(passive={"stiffness": 25.0, "damping": 2.0}), "coordinates[13].passive",
+     "without a strength"),
+    (lambda d: (d["coordinates"][13].pop("strength"), d["coordinates"][13].update(
+        passive={"stiffness": -1.0, "damping": 2.0})), "coordinates[13].passive.stiffness", ""),
     (lambda d: d["foot_points"].pop("LB"), "foot_points", "LB"),
     (lambda d: d["foot_points"].update(LB="l_heel"), "foot_points.LB", "already foot_points.LH"),
     (lambda d: next(s for s in d["segments"] if s["name"] == "l_foot")["points"].update(l_ball=[-0.05, -0.039]),

@@ -134,21 +134,27 @@ def test_the_drawing_has_scenery_a_head_and_two_sides_and_none_of_it_collides(bo
     assert np.abs(left - right).max() > 0.3
 
 
-def test_the_toes_are_a_segment_on_a_passive_mtp_hinge_in_mujoco_too():
-    """human15: the toe segment hangs on each foot's MTP hinge at the ball point, a spring-damper of the body
-    model's stiffness and damping with no actuator; heel, ball and toe tip are contact spheres; the toes
-    rotate the tip about the ball (the ball stays, the tip rises with the toes dorsiflexed).  The control:
-    human13 has no such joint, no spring anywhere."""
+def test_the_toes_are_a_segment_on_an_mtp_hinge_in_mujoco_too():
+    """human15: the toe segment hangs on each foot's MTP hinge at the ball point, driven like the other joints
+    (12 actuators); a model's passive MTP is a spring-damper of its stiffness and damping with no actuator;
+    heel, ball and toe tip are contact spheres; the toes rotate the tip about the ball (the ball stays, the
+    tip rises with the toes dorsiflexed).  The control: human13 has no such joint, no spring anywhere."""
+    from tests.problems import passive_toes_model
+
     scenario = default_scenario(body_model="human15")
     body = scenario.body()
     model = build_model(body, scenario)
+    assert {"r_mtp", "l_mtp"} <= {model.actuator(i).name for i in range(model.nu)} and model.nu == 12
+    passive = default_scenario(body_model=passive_toes_model())
+    spring = build_model(passive.body(), passive)
     for side in "rl":
-        jnt = model.joint(f"{side}_mtp").id
-        assert (model.jnt_stiffness[jnt], model.dof_damping[model.jnt_dofadr[jnt]]) == body.passive[f"{side}_mtp"]
-        assert model.body(model.jnt_bodyid[jnt]).name == f"{side}_toes"
+        jnt = spring.joint(f"{side}_mtp").id
+        assert (spring.jnt_stiffness[jnt], spring.dof_damping[spring.jnt_dofadr[jnt]]) == \
+            passive.body().passive[f"{side}_mtp"]
+        assert model.body(model.jnt_bodyid[model.joint(f"{side}_mtp").id]).name == f"{side}_toes"
         for point in ("heel", "ball", "toe"):
             assert model.geom(f"{side}_{point}_contact").type == mujoco.mjtGeom.mjGEOM_SPHERE
-    assert f"{'r'}_mtp" not in [model.actuator(i).name for i in range(model.nu)] and model.nu == 10
+    assert "r_mtp" not in [spring.actuator(i).name for i in range(spring.nu)] and spring.nu == 10
     kin = Kinematics(body)
     q = np.zeros((2, body.n_coordinates))
     q[:, body.coordinate_index("pelvis_y")] = 0.9
