@@ -17,8 +17,8 @@ def passive_toes_model() -> str:
 
     import yaml
 
-    from pipeline.schema import read_yaml
     from pipeline.model.body import TOE_COORDINATES, model_path
+    from pipeline.schema import read_yaml
 
     doc = read_yaml(model_path("human15"))
     doc["name"] = "human15-passive"

@@ -19,6 +19,11 @@ page defines them, so that everyone computes the same ones:
   out of or into a standing stage (``LST``/``RST``: initiation and termination);
 - cadence and double-support fraction over the walking time (without the
   standing stages);
+- on a body with toes: the peak MTP dorsiflexion over the motion, and the
+  heel-off instant of each steady single support in % of its foot's stance
+  (heel strike, the start of the double support before, to toe-off, the end
+  of the one after), their mean; the stage figures above are of the
+  pattern's stages, a rolling single support's two parts one stage;
 - torques per kg: the largest |tau| of each joint kind over the motion (both
   sides) divided by body mass;
 - arm swing: each shoulder's and elbow's range over the motion (the larger
@@ -40,7 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.model.stepping import FOOT_OF, support_points
+from pipeline.model.stepping import FOOT_OF, stages, support_points
 from pipeline.model.torques import joint_torques
 
 #: Samples per second of the grid the figures are computed on.
@@ -78,11 +83,15 @@ REFERENCE = {
                                             "Collins, Adamczyk & Kuo 2009 (Proc R Soc B 276:3679)"),
     "elbow_range": ("deg", (20.0, 30.0), "Kang et al. 2023 (Clin Shoulder Elb 26:126): 29.7 +- 10.2 deg; "
                                          "Elftman 1939"),
+    "mtp_dorsiflexion_peak": ("deg", (20.0, 55.0), "D'Hondt, De Groote & Afschrift 2024 (PLoS Comput Biol "
+                                                   "20:e1012219): about 35 deg measured late in stance"),
+    "heel_off_stance": ("%", (45.0, 80.0), f"{PERRY}: the heel rises at 31 % of the cycle, about half of "
+                                           "stance; later in a slow walk"),
     "arm_leg_phase": ("1", (-1.0, -0.5), "Elftman 1939; Collins et al. 2009: each arm swings against the leg "
                                          "of its side (the correlation of shoulder and hip flexion; -1 opposite)"),
 }
 #: The joint kinds whose peak torques are reported (both sides), and walking norms [N m/kg].
-TORQUE_JOINTS = ("hip", "knee", "ankle", "shoulder", "elbow")
+TORQUE_JOINTS = ("hip", "knee", "ankle", "mtp", "shoulder", "elbow")
 WALKING_PEAK_NMKG = {"hip": 1.0, "knee": 1.0, "ankle": 1.5}
 
 
@@ -100,8 +109,14 @@ def realism(motion, kin, zmp_model) -> dict:
     body, sc = motion.body, motion.scenario
     t = np.linspace(0.0, motion.total_time, max(3, int(round(motion.total_time * GRID_HZ)) + 1))
     q, qd, qdd = motion.state(t)
-    stage_of = motion.stage_at(t)
-    sts = motion.stages
+    # the figures of gait are of the pattern's stages: a rolling single support's flat and heel-off parts are
+    # one (the same stages on a rigid foot); the torques, below, of the stages the plan has
+    rolled, rolled_of = motion.stages, motion.stage_at(t)
+    sts = stages(sc.pattern)
+    part_pattern = np.array([st.pattern_index for st in rolled])
+    stage_of = part_pattern[rolled_of]
+    durations = np.bincount(part_pattern, motion.durations, minlength=len(sts))
+    stage_times = np.concatenate([[0.0], np.cumsum(durations)])
     ix = body.coordinate_index
     deg = np.degrees
     out = {}
@@ -112,8 +127,8 @@ def realism(motion, kin, zmp_model) -> dict:
     # of 1.85 for 1.45 while it walked
     walking_stages = [j for j, st in enumerate(sts) if st.support != "ST"] or list(range(len(sts)))  # (or all)
     walking_grid = np.isin(stage_of, walking_stages)
-    walking = float(np.sum(motion.durations[walking_stages]))          # the walking time [s]
-    bounds = motion.stage_times
+    walking = float(np.sum(durations[walking_stages]))          # the walking time [s]
+    bounds = stage_times
     ends = motion.state(np.array([[bounds[j], bounds[j + 1]] for j in walking_stages]).ravel())[0][:, ix("pelvis_x")]
     mean = float(np.sum(ends[1::2] - ends[0::2])) / max(walking, 1e-9)
     out["speed_mean"] = _figure("speed_mean", mean)
@@ -124,7 +139,7 @@ def realism(motion, kin, zmp_model) -> dict:
     singles = [j for j, st in enumerate(sts) if st.support == "SS"]
     out["cadence"] = _figure("cadence", 60.0 * len(singles) / max(walking, 1e-9))   # steps per walking minute
     out["double_support_fraction"] = _figure(                 # of the walking time: standing stages are not gait
-        "double_support_fraction", sum(d for d, st in zip(motion.durations, sts, strict=True) if st.support == "DS")
+        "double_support_fraction", sum(d for d, st in zip(durations, sts, strict=True) if st.support == "DS")
         / max(walking, 1e-9))
 
     knee = {s: -deg(q[:, ix(f"{s}_knee")]) for s in "rl"}          # flexion positive
@@ -147,12 +162,24 @@ def realism(motion, kin, zmp_model) -> dict:
     for j in gait or singles:
         (swing,) = {"r", "l"} - {FOOT_OF[p] for p in sts[j].contact}
         if j > 0 and any(FOOT_OF[p] == swing for p in sts[j - 1].contact):      # down before: a toe-off
-            at = motion.state(np.array([motion.stage_times[j]]))[0][0]
+            at = motion.state(np.array([stage_times[j]]))[0][0]
             pushoffs.append(-float(deg(at[ix(f"{swing}_ankle")])))
     out["ankle_pushoff"] = _figure("ankle_pushoff", min(pushoffs, default=np.nan))
     for joint in ("hip", "knee", "ankle"):
         rng = max(float(np.ptp(deg(q[:, ix(f"{s}_{joint}")]))) for s in "rl")
         out[f"{joint}_range"] = _figure(f"{joint}_range", rng)
+    if body.toes:
+        out["mtp_dorsiflexion_peak"] = _figure("mtp_dorsiflexion_peak",
+                                               max(float(deg(q[:, ix(f"{s}_mtp")]).max()) for s in "rl"))
+        heel_offs = []
+        for j in gait or singles:
+            rise = [k for k, st in enumerate(rolled) if st.pattern_index == j and st.part == "heel-off"]
+            if not rise or j == 0 or j + 1 >= len(sts) or "DS" not in (sts[j - 1].support, sts[j + 1].support):
+                continue
+            start = stage_times[j - 1] if sts[j - 1].support == "DS" else stage_times[j]
+            end = stage_times[j + 2] if sts[j + 1].support == "DS" else stage_times[j + 1]
+            heel_offs.append(100.0 * (motion.stage_times[rise[0]] - start) / (end - start))
+        out["heel_off_stance"] = _figure("heel_off_stance", np.mean(heel_offs) if heel_offs else np.nan)
 
     lean = -deg(q[:, ix("trunk")] + sc.slope)
     out["trunk_lean_mean"] = _figure("trunk_lean_mean", lean.mean())
@@ -184,7 +211,7 @@ def realism(motion, kin, zmp_model) -> dict:
     out["pelvis_vertical_excursion"] = _figure("pelvis_vertical_excursion", 100.0 * np.ptp(q[:, ix("pelvis_y")]))
     out.update(_arm_swing(q, ix))
 
-    trailing, leading = support_points(sts, stage_of, body.foot_points)
+    trailing, leading = support_points(rolled, rolled_of, body.foot_points)
     tau = joint_torques(kin, zmp_model, q, qd, qdd, trailing, leading).actuated(body)
     for joint in TORQUE_JOINTS:
         cols = [i for i, name in enumerate(body.actuated) if name.endswith(f"_{joint}")]

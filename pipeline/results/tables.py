@@ -11,12 +11,13 @@ from pipeline.model.stepping import FOOT_OF
 def step_lengths(problem, ev) -> list[float]:
     """Distances between consecutive foot placements along the path [m].
 
-    A placement's position is its heel x while the heel is down, or its toe x
-    minus the heel-to-toe length while only the toe is down, averaged over its
-    samples.
+    A placement's position is its heel x while the heel is down, or, while only its forefoot is, its toe x
+    minus the heel-to-toe length (its ball x minus the heel-to-ball length on a body with toes, whose toes bend
+    there), averaged over its samples.
     """
     body = problem.body
-    foot_len = float(body.local_point("r_toe")[0] - body.local_point("r_heel")[0])
+    front = "ball" if body.toes else "toe"
+    foot_len = float(body.local_point(f"r_{front}")[0] - body.local_point("r_heel")[0])
     positions = []
     for step in problem.scenario.footsteps:
         xs = []
@@ -25,7 +26,7 @@ def step_lengths(problem, ev) -> list[float]:
                 continue
             down = [p for p in problem.stages[j].contact if FOOT_OF[p] == step.foot]
             heel = f"{step.foot}_heel"
-            toe = f"{step.foot}_toe"
+            toe = f"{step.foot}_{front}"
             if any(p.endswith("H") for p in down):
                 xs.append(ev.points.pos[n, problem.point_slot[heel], 0])
             else:
@@ -49,7 +50,7 @@ def trajectory_table(problem, ev, tau: np.ndarray) -> tuple[list[str], np.ndarra
         + [f"{p}_{a}" for p in names for a in ("x", "y")] + [f"tau_{j}" for j in body.actuated]
     data = np.column_stack([ev.t, problem.samples.stage, ev.q, ev.qd, ev.qdd, zmp.x, lo_x, hi_x, zmp.normal,
                             pos.reshape(len(ev.t), -1), tau])
-    stage_names = [problem.stages[j].kind for j in problem.samples.stage]
+    stage_names = [problem.stages[j].name for j in problem.samples.stage]
     return cols, data, stage_names
 
 

@@ -66,7 +66,7 @@ def write_results(prediction, out_dir) -> dict:
         "backend": prediction.backend,
         "phases": prediction.phases,
         "strategy": prediction.strategy,
-        "stage_names": [st.kind for st in problem.stages],
+        "stage_names": [st.name for st in problem.stages],
         "stage_durations_s": durations.tolist(),
         "initial_stage_durations_s": durations0.tolist(),
         "total_time_s": float(durations.sum()),

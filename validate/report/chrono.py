@@ -55,11 +55,11 @@ def frame_times(motion) -> list[Frame]:
     edges = motion.stage_times
     frames = []
     for j, st in enumerate(motion.stages):
-        frames.append(Frame(float(edges[j]), j, st.kind))
+        frames.append(Frame(float(edges[j]), j, st.name))
         if st.support == "SS":
-            frames.append(Frame(float(0.5 * (edges[j] + edges[j + 1])), j, f"mid {st.kind}"))
+            frames.append(Frame(float(0.5 * (edges[j] + edges[j + 1])), j, f"mid {st.name}"))
     last = len(motion.stages) - 1
-    frames.append(Frame(float(edges[-1]), last, f"end {motion.stages[last].kind}"))
+    frames.append(Frame(float(edges[-1]), last, f"end {motion.stages[last].name}"))
     return frames
 
 
@@ -146,8 +146,9 @@ def chronophotograph(motion, path: Path, layout: str = "spread") -> None:
                 ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=3.0 if colour == TRUNK else 1.8,
                         solid_capstyle="round", zorder=3 if side == "l_" else 2)
             for side, colour in (("l", LEFT), ("r", RIGHT)):
-                a, b = P[kin.index[f"{side}_heel"]], P[kin.index[f"{side}_toe"]]
-                ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=1.8, zorder=3 if side == "l" else 2)
+                sole = [f"{side}_heel", f"{side}_ball", f"{side}_toe"] if body.toes else [f"{side}_heel", f"{side}_toe"]
+                line = np.array([P[kin.index[name]] for name in sole])      # the toes bend at the ball
+                ax.plot(line[:, 0], line[:, 1], color=colour, lw=1.8, zorder=3 if side == "l" else 2)
             sh, hp = P[kin.index["shoulder"]], P[kin.index["hip"]]
             u = (sh - hp) / max(np.linalg.norm(sh - hp), 1e-9)
             head = sh + u * (HEAD_NECK_H - HEAD_RADIUS_H) * H

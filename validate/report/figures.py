@@ -32,7 +32,7 @@ def _stage_shading(ax, motion):
     for j, st in enumerate(motion.stages):
         if st.support == "SS":
             ax.axvspan(edges[j], edges[j + 1], color="0.92", zorder=0)
-        ax.text(0.5 * (edges[j] + edges[j + 1]), 1.0, st.kind, transform=ax.get_xaxis_transform(),
+        ax.text(0.5 * (edges[j] + edges[j + 1]), 1.0, st.name, transform=ax.get_xaxis_transform(),
                 ha="center", va="bottom", fontsize=7)
 
 

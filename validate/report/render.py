@@ -109,7 +109,7 @@ def render_video(plan, output, source: str = "plan", fps: float = 30.0, width: i
                 _draw_loads(renderer.scene, model, data, plan.scenario.loads)
                 frame = _turned(renderer.render(), slope, width, height)
                 st = plan.stages[stage_of[k]]
-                caption = f"{plan.scenario.name}  {source}   t {t[k]:5.2f} s   stage {stage_of[k]}: {st.kind}"
+                caption = f"{plan.scenario.name}  {source}   t {t[k]:5.2f} s   stage {stage_of[k]}: {st.name}"
                 frame = _caption(frame, caption)
                 stats.append(float(frame.std()))
                 writer.append_data(frame)
