@@ -11,6 +11,7 @@ BUILTIN = ("walk", "push-250", "push-500", "climb-0.5", "pickup-250")
 
 
 @functools.cache
-def optimized(name: str) -> Prediction:
-    """The scenario optimized with its default settings (computed once per test session)."""
-    return predict(load_scenario(name))
+def optimized(name: str, body: str | None = None) -> Prediction:
+    """The scenario optimized with its default settings (computed once per test session); ``body``: on that
+    body model instead of the scenario's (``gaitzmp run --body``)."""
+    return predict(load_scenario(name, body=body))

@@ -139,3 +139,16 @@ def test_a_sweep_figure_naming_no_column_is_refused_with_the_valid_names(tmp_pat
         sweep.write_text(f"base: pickup-250\naxes: {{body.mass: [70, 80], ground.friction: [0.8, 1.0]}}\n"
                          f"figure: {figure}\n")
         assert load_sweep(sweep).figure == figure
+
+
+def test_a_body_for_the_run_is_checked_as_the_scenario_file_would_be(tmp_path, capsys):
+    """``--body``: an unknown model is one line naming ``body.model``, exit 2, before any work; a known one
+    gets its own default directory, so that a scenario on two bodies keeps both runs."""
+    from pipeline.app.cli import default_output, main
+
+    assert main(["optimize", "walk", "--body", "human16", "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "body.model: no body model 'human16'" in err and not (tmp_path / "o").exists()
+    assert default_output("walk", None) == "runs/walk"
+    assert default_output("walk", "human15") == "runs/walk-human15"
+    assert default_output("walk", "bodies/tall.yaml") == "runs/walk-tall"

@@ -45,6 +45,16 @@ def test_grid_expands_every_combination_last_axis_fastest(tmp_path):
     assert len({q.directory for q in sweep.points}) == 8
 
 
+def test_an_axis_over_the_body_model_gives_each_point_its_body_and_columns(tmp_path):
+    """``body.model: [human13, human15]``: the second point has toes, its stages roll over the feet, and the
+    sweep's columns include the MTP's torque (a figure may name it)."""
+    sweep = load_sweep(sweep_file(tmp_path, {"name": "b", "axes": {"body.model": ["human13", "human15"]},
+                                             "figure": "peak_torque_Nm.r_mtp"}))
+    rigid, toes = (p.scenario for p in sweep.points)
+    assert (rigid.body_model, toes.body_model) == ("human13", "human15")
+    assert not rigid.rolls and toes.rolls and len(toes.stages) > len(rigid.stages)
+
+
 def test_zip_runs_the_axes_side_by_side_and_ranges_are_inclusive_without_drift(tmp_path):
     sweep = load_sweep(sweep_file(tmp_path, {"mode": "zip", "axes": {
         "body.mass": {"from": 60, "to": 80, "step": 10}, "stepping.total_time": {"from": 1.2, "to": 1.4,

@@ -37,6 +37,8 @@ from tests.inputs import WALK, write_scenario
     ("[LDS, LSS, RDS, RSS, LDS, LSS, RDS, RSS, LDS]", "[LSS]", "stepping.pattern: a pattern of one single-support"),
     ("DS: [0.08, 0.4]", "DS: [1.0e-9, 1.0e-9]", "duration_bounds.DS[0]: expected a stage duration >= 0.001 s"),
     ("DS: [0.08, 0.4]", "DS: [1.0e-300, 1.0e-300]", "duration_bounds.DS[0]: expected a stage duration >= 0.001"),
+    ("total_time: 2.6", "total_time: 2.6\n  roll: yes please", "stepping.roll: expected true or false"),
+    ("model: human13", "model: human16", "body.model: no body model 'human16'"),
 ])
 def test_bad_scenario_files_exit_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
     from pipeline.app.cli import main
