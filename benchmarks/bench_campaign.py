@@ -22,7 +22,8 @@ prints whether the verdict is the same and how far apart the two costs are
 ``--only walk-rest,pickup`` draws those kinds alone; ``--standing-ends``
 starts and ends the tasks at rest on standing stages (``LST``);
 ``--no-strength-limit`` carries the boxes without the strength limit (as a
-scenario does that does not ask for it).  ``--wide``
+scenario does that does not ask for it); ``--body human15`` draws the same
+scenarios on the body with toes.  ``--wide``
 draws past those ranges: bodies 40-140 kg and 1.40-2.05 m (BMI 15-40),
 walks of 25 and 33 stages too, pushes, pulls, climbs and carries of 17
 stages too, ground friction 0.5-1.2, 6-16 samples per stage, pushes to 0.55
@@ -170,6 +171,7 @@ def main() -> None:
                         help="tasks at rest start and end on standing stages (LST ... RSS, LST)")
     parser.add_argument("--no-strength-limit", action="store_true",
                         help="carry the pickups' boxes without the strength limit (the default of a scenario)")
+    parser.add_argument("--body", default="human13", help="the body model of every scenario [human13]")
     parser.add_argument("--perturb", type=int, metavar="SEED",
                         help="solve each again from its guess perturbed by 1e-9 with this seed (docstring)")
     args = parser.parse_args()
@@ -186,6 +188,7 @@ def main() -> None:
               f"validation")
         for i in range(args.count):
             doc = draw(rng, i, kinds, args.standing_ends, args.wide, not args.no_strength_limit)
+            doc["body"]["model"] = args.body
             path = work / f"{doc['name']}.yaml"
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
             body, kind = doc["body"], doc["name"].split("-", 1)[1]

@@ -216,14 +216,16 @@ def joint_range_excess(body, q: np.ndarray) -> float:
     return float(np.max(np.maximum(q - body.upper, body.lower - q), initial=0.0))
 
 
-def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
-    """Run both checks on a plan; ``thresholds`` override the scenario's and the defaults."""
+def validate_plan(plan: Plan, thresholds: dict | None = None, gain: float = 1.0) -> Validation:
+    """Run both checks on a plan; ``thresholds`` override the scenario's and the defaults.  ``gain`` scales the
+    replay's feedback gains (``replay``: ``kp`` and ``kd`` both; 0.5 is a controller half as stiff), to find
+    how weak a controller can still follow the plan."""
     limits = dict(DEFAULT_THRESHOLDS)
     limits["required_friction"] = plan.scenario.friction
     limits.update(plan.scenario.validation)          # the scenario's, then the command line's
     limits.update(thresholds or {})
     zmp_err, parts = inverse_check(plan)
-    rec = replay(plan)
+    rec = replay(plan, gain=gain)
     filtered = filtered_series(rec)
     values = {"zmp_inverse_max_err_m": zmp_err, **replay_metrics(plan, rec, filtered)}
     checks = []
@@ -239,7 +241,7 @@ def validate_plan(plan: Plan, thresholds: dict | None = None) -> Validation:
     return Validation(checks, rec, {"zmp_inverse_parts_m": parts, "replay_wall_time_s": rec.wall_time_s,
                                     "replay_diverged_at_s": rec.diverged_at_s,
                                     "settle_s": SETTLE_S, "force_filter_hz": FORCE_FILTER_HZ,
-                                    "plan_filtered_as_replay": True,
+                                    "plan_filtered_as_replay": True, "feedback_gain": gain,
                                     "coordinates": list(plan.body.coordinates)}, filtered)
 
 

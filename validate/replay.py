@@ -97,7 +97,7 @@ def replay_times(plan: Plan) -> np.ndarray:
     return np.arange(int(round(plan.total_time / dt)) + 1) * dt
 
 
-def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
+def replay(plan: Plan, omega: float = FEEDBACK_OMEGA, gain: float = 1.0) -> ReplayRecord:
     """Simulate the plan, in its own model, from its initial state."""
     import time
 
@@ -121,7 +121,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA) -> ReplayRecord:
     kv = -model.actuator_biasprm[:, 2]
     root = [idx[body.coordinate_index(c)] for c in ("pelvis_x", "pelvis_y", "trunk")]
     ix, iy = (body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
-    kp, kd = omega ** 2, 2.0 * omega
+    kp, kd = gain * omega ** 2, gain * 2.0 * omega          # ``gain``: a weaker (< 1) or stiffer controller
     floor = model.geom("floor").id
     keys = foot_keys(body)
     foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in keys}

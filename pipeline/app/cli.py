@@ -114,7 +114,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from validate.compare import DEFAULT_THRESHOLDS  # lazy
 
     thresholds = parse_thresholds(args.threshold or [], DEFAULT_THRESHOLDS)
-    validation, _ = validate_directory(args.directory, thresholds)
+    gain = getattr(args, "feedback_gain", 1.0)
+    check_number("--feedback-gain", gain, 100.0)
+    validation, _ = validate_directory(args.directory, thresholds, gain)
     print(f"{'check':<32} {'value':>12} {'threshold':>12}  result")
     for c in validation.checks:
         value = str(c.value) if isinstance(c.value, bool) else f"{c.value:.4g}"
@@ -323,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _run_directory_command(sub, "validate", "replay an optimize output directory in MuJoCo and check it")
     p.add_argument("--threshold", action="append", metavar="NAME=VALUE", help="override a check's threshold")
+    p.add_argument("--feedback-gain", type=float, default=1.0, metavar="F",
+                   help="scale the replay controller's feedback gains (0.5: half as stiff) [1]")
     p.set_defaults(run=_cmd_validate)
 
     p = _run_directory_command(sub, "report", "draw frames.png, zmp.png, joints.png, torques.png, realism.png and "

@@ -36,13 +36,14 @@ def optimize_to(scenario, out, *, backend: str | None = None, max_iterations: in
     return prediction, write_run(prediction, out)
 
 
-def validate_directory(directory, thresholds: dict | None = None):
-    """Replay a run directory in MuJoCo, check it, write validation.json and replay.npz.
+def validate_directory(directory, thresholds: dict | None = None, gain: float = 1.0):
+    """Replay a run directory in MuJoCo, check it, write validation.json and replay.npz (``gain``: the replay
+    controller's feedback gains scaled, ``validate.compare.validate_plan``).
 
     Returns ``(validation, document)``: the ``validate.compare.Validation`` and validation.json's data.
     """
     plan = load_plan(directory)
-    validation = validate_plan(plan, thresholds)
+    validation = validate_plan(plan, thresholds, gain)
     document = write_validation(validation, plan.directory / "validation.json")
     write_replay(validation, plan.directory / "replay.npz")
     return validation, document

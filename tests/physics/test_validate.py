@@ -533,3 +533,18 @@ def test_a_plan_without_normal_force_at_an_instant_leaves_the_filtered_zmp_defin
     far = np.abs(t - t[k]) > 0.05
     assert np.all(np.isfinite(ref[far]))
     assert np.abs(ref - zmp)[far & (t > 0.1) & (t < t[-1] - 0.1)].max() < 2e-3
+
+
+def test_a_weaker_controller_is_one_option_away_and_a_far_too_weak_one_fails(push_dir, tmp_path, capsys):
+    """``--feedback-gain``: the replay's feedback gains scaled.  Halved, push-250 still passes; at 1 % of them
+    the body cannot follow its plan (the control); 0 is refused in one line."""
+    from pipeline.app.cli import EXIT_FAILED, main
+
+    half, weak = _copy(push_dir, tmp_path / "half"), _copy(push_dir, tmp_path / "weak")
+    assert main(["validate", str(half), "--feedback-gain", "0.5"]) == 0
+    assert json.loads((half / "validation.json").read_text())["feedback_gain"] == 0.5
+    assert main(["validate", str(weak), "--feedback-gain", "0.01"]) == EXIT_FAILED
+    capsys.readouterr()
+    assert main(["validate", str(weak), "--feedback-gain", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--feedback-gain" in err
