@@ -14,7 +14,8 @@ ZMP on a flat foot with the planning margins.
 Run: ``python benchmarks/bench_range.py`` (about 6 minutes on 2 cores), or
 ``--forces 0 250 500 --slopes 0.3`` for a part of it, ``--no-validate`` to
 skip MuJoCo, ``--free-ends`` to solve every point with the paper's free start
-and end states instead of the scenarios' steady ones (docs/limits.md#heavy-push).
+and end states instead of the scenarios' steady ones (docs/limits.md#heavy-push),
+``--body human15`` on the body with toes.
 """
 
 from __future__ import annotations
@@ -70,11 +71,12 @@ def main() -> None:
                         help="slopes [rad] (climb-0.5 with its slope changed)")
     parser.add_argument("--no-validate", action="store_true", help="optimize only")
     parser.add_argument("--free-ends", action="store_true", help="free start and end states (the paper's)")
+    parser.add_argument("--body", help="the body model of both scenarios [theirs, human13]")
     args = parser.parse_args()
     ends = ("free", "free") if args.free_ends else None
 
-    push = load_scenario("push-250")
-    climb = load_scenario("climb-0.5")
+    push = load_scenario("push-250", body=args.body)
+    climb = load_scenario("climb-0.5", body=args.body)
     if ends is not None:
         push, climb = (replace(sc, boundary_states=ends) for sc in (push, climb))
     print(f"end states: push {'/'.join(push.boundary_states)}, climb {'/'.join(climb.boundary_states)}")

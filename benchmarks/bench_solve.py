@@ -16,6 +16,8 @@ on both alike).  ``--baseline``:
   both run in processes of their own, this checkout's and that one's
   ``pipeline`` on the path in turn: the same defaults before and after a
   change;
+- ``--body MODEL``: the defaults on that body model (``human15``) against the scenario as written, on
+  its own body (``human13``): what a body costs in solve time;
 - ``pushoff``: the template's swinging foot leaving the ground with its heel
   up 0.35 rad (``PUSHOFF_BEFORE``) instead of ``template_feet.PUSHOFF_FOOT_ANGLE``
   (the posture term's reference is the template, so the costs differ too).
@@ -177,15 +179,22 @@ def main() -> None:
     parser.add_argument("--baseline", choices=sorted(BASELINES), default="dense-rows")
     parser.add_argument("--against", type=Path, metavar="DIR",
                         help="another checkout: both in processes of their own, instead of --baseline")
+    parser.add_argument("--body", help="run 'now' on this body model, 'base' on the scenario's own (docstring)")
     parser.add_argument("--profile", action="store_true", help="also profile one evaluation of the walk")
     args = parser.parse_args()
-    base = f"the checkout {args.against}" if args.against else f"the baseline {args.baseline!r}"
+    base = (f"the checkout {args.against}" if args.against
+            else "the scenario's own body" if args.body else f"the baseline {args.baseline!r}")
+    if args.body:
+        print(f"now: on {args.body}")
     print(f"defaults against {base}; median of {args.repeats} alternating runs each")
     print(f"{'scenario':12s} {'now s':>6s} {'it':>4s} {'s/it':>6s} {'cost':>8s}   {'base s':>6s} {'it':>4s} "
           f"{'s/it':>6s} {'cost':>8s}   {'base/now':>8s} {'per it':>7s}")
     for name in args.scenarios:
         scenario = load_scenario(name)
-        if args.against:
+        if args.body:
+            runs = alternating({"now": partial(_run, load_scenario(name, body=args.body)),
+                                "base": partial(_run, scenario)}, args.repeats)
+        elif args.against:
             runs = alternating({"now": partial(_run_in, ROOT, name), "base": partial(_run_in, args.against, name)},
                                args.repeats)
         else:

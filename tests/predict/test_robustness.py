@@ -28,16 +28,18 @@ SEEDS = range(5)
 
 
 @functools.cache
-def perturbed(name: str, seed: int):
-    return predict(load_scenario(name), perturbation=(1e-9, seed))
+def perturbed(name: str, seed: int, body: str | None = None):
+    return predict(load_scenario(name, body=body), perturbation=(1e-9, seed))
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", ["push-500", "climb-0.5", "walk"])
-def test_a_perturbed_start_converges_to_the_same_motion(name, seed):
-    pred = perturbed(name, seed)
+@pytest.mark.parametrize("body", [None, "human15"])
+def test_a_perturbed_start_converges_to_the_same_motion(name, seed, body):
+    """On the scenario's body (human13) and on the body with toes."""
+    pred = perturbed(name, seed, body)
     assert pred.result.converged, f"{name} seed {seed}: {pred.result.status.value} {pred.result.message}"
-    reference = optimized(name)
+    reference = optimized(name, body)
     assert pred.result.cost == pytest.approx(reference.result.cost, rel=5e-3)
     d, d_ref = (p.problem.layout.split(p.result.x)[1] for p in (pred, reference))
     np.testing.assert_allclose(d, d_ref, atol=0.01)
