@@ -223,6 +223,7 @@ mujoco:
   point_inertia: 1.0e-9      # kg m^2
   contact_radius: 0.005      # m
   contact_solref: [0.002, 1.0]
+  toes_contact_solref: [0.0005, 1.0]   # s: the light toes need a stiffer contact (pipeline/model/settings.py)
   contact_solimp: [0.99, 0.999, 0.0005, 0.5, 2.0]
   friction_cone: elliptic    # [elliptic] or pyramidal (MuJoCo's default)
   impratio: 10.0             # [10] frictional / normal impedance: soft friction creeps less (MuJoCo's default 1)

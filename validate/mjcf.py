@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from pipeline.files.atomic import atomic_write_text
-from pipeline.model.body import ROOT_POINT, Body
+from pipeline.model.body import ROOT_POINT, TOE_COORDINATES, Body
 from pipeline.model.zmp import STANDARD_GRAVITY, carried_objects, gravity_vector
 from pipeline.scenario.data import Scenario
 
@@ -102,8 +102,9 @@ def build_spec(body: Body, scenario: Scenario) -> mujoco.MjSpec:
                 mb.add_geom(name=f"{pname}_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                             size=[r_contact, 0, 0], pos=to_mj(xy), contype=BODY_BITS[0],
                             conaffinity=BODY_BITS[1], friction=[scenario.friction, 0.005, 0.0001],
-                            solref=list(mj["contact_solref"]), solimp=list(mj["contact_solimp"]),
-                            rgba=[0.9, 0.2, 0.2, 1.0])
+                            solref=list(mj["toes_contact_solref" if seg.joint in TOE_COORDINATES
+                                            else "contact_solref"]),
+                            solimp=list(mj["contact_solimp"]), rgba=[0.9, 0.2, 0.2, 1.0])
         _add_segment_geoms(mb, seg, feet, mj["segment_radius"])
         if seg.parent is None and "shoulder" in seg.points:
             _add_head(mb, seg.points["shoulder"], body.height)

@@ -29,6 +29,12 @@ MUJOCO_KEYS = {"point_inertia": 1, "contact_radius": 1, "contact_solref": 2, "co
 #: every heavy push's slip by 10-40 %, the other figures unchanged (docs/decisions.md#validation).
 MUJOCO_OPTIONAL = {"friction_cone": "elliptic", "impratio": 10.0}
 FRICTION_CONES = ("pyramidal", "elliptic")
+#: Optional too: the contact ``solref`` of the toes' contact spheres (a body with toes), by default
+#: ``contact_solref``.  MuJoCo's contact stiffness scales with the mass a contact moves; the toes are so light
+#: (0.17 kg of an 80 kg body) that at 2 ms their tip sank 2.8 mm under a walk's forefoot load and the replayed
+#: toes left the plan by 0.059 rad, at 0.5 ms by 0.042 rad; a 550 N push's replay then passed its tracking
+#: and slip checks (0.17 rad and 12 mm at 2 ms) (docs/decisions.md#toe-contact).
+TOES_SOLREF = "toes_contact_solref"
 #: Accepted range of each MuJoCo value, (low, high, low open, what it is), our choice of sanity bounds; human13's
 #: values in brackets.  ``timestep`` [0.25 ms]: from 10 us (a 2.6 s replay then takes 260 000 steps) to 10 ms (five
 #: times MuJoCo's default; coarser steps cannot follow a 0.1 s stance stage).  The contact is near-rigid, a sphere
@@ -57,12 +63,13 @@ MUJOCO_RANGES = {
 
 def parse_mujoco(r: Reader, doc: object) -> dict:
     """The body model's ``mujoco`` section, each value within ``MUJOCO_RANGES``."""
-    mj = r.mapping(doc, "mujoco", set(MUJOCO_KEYS) | set(MUJOCO_OPTIONAL), set(MUJOCO_KEYS))
+    mj = r.mapping(doc, "mujoco", set(MUJOCO_KEYS) | set(MUJOCO_OPTIONAL) | {TOES_SOLREF}, set(MUJOCO_KEYS))
     out: dict[str, object] = {
         "friction_cone": r.string(mj.get("friction_cone", MUJOCO_OPTIONAL["friction_cone"]), "mujoco.friction_cone",
                                   FRICTION_CONES),
         "impratio": r.number(mj.get("impratio", MUJOCO_OPTIONAL["impratio"]), "mujoco.impratio", 1.0)}
-    for key, count in MUJOCO_KEYS.items():
+    keys = {**MUJOCO_KEYS, **({TOES_SOLREF: 2} if TOES_SOLREF in mj else {})}
+    for key, count in keys.items():
         f = f"mujoco.{key}"
         if count == 1:
             low, high, low_open, note = MUJOCO_RANGES[key]
@@ -71,10 +78,12 @@ def parse_mujoco(r: Reader, doc: object) -> dict:
             items = r.sequence(mj[key], f, length=count)
             values = []
             for i, v in enumerate(items):
-                low, high, low_open, note = MUJOCO_RANGES[f"{key}[{i}]"]
+                low, high, low_open, note = MUJOCO_RANGES[f"{'contact_solref' if key == TOES_SOLREF else key}[{i}]"]
                 values.append(ranged_number(r, v, f"{f}[{i}]", low, high, note, low_open=low_open))
             out[key] = tuple(values)
-    if out["contact_solref"][0] < 2.0 * out["timestep"]:
-        raise r.fail("mujoco.contact_solref[0]", f"expected a contact time constant at least twice the time step "
-                     f"({2.0 * out['timestep']:g} s; MuJoCo would silently raise it), got {out['contact_solref'][0]:g}")
+    out.setdefault(TOES_SOLREF, out["contact_solref"])
+    for key in ("contact_solref", TOES_SOLREF):
+        if out[key][0] < 2.0 * out["timestep"]:
+            raise r.fail(f"mujoco.{key}[0]", f"expected a contact time constant at least twice the time step "
+                         f"({2.0 * out['timestep']:g} s; MuJoCo would silently raise it), got {out[key][0]:g}")
     return out

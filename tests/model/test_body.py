@@ -268,6 +268,8 @@ def test_the_body_with_toes_is_human13_with_each_foot_split_at_the_ball(toes_doc
      "without a strength"),
     (lambda d: (d["coordinates"][13].pop("strength"), d["coordinates"][13].update(
         passive={"stiffness": -1.0, "damping": 2.0})), "coordinates[13].passive.stiffness", ""),
+    (lambda d: d["mujoco"].update(toes_contact_solref=[0.0001, 1.0]), "mujoco.toes_contact_solref[0]",
+     "at least twice the time step"),
     (lambda d: d["foot_points"].pop("LB"), "foot_points", "LB"),
     (lambda d: d["foot_points"].update(LB="l_heel"), "foot_points.LB", "already foot_points.LH"),
     (lambda d: next(s for s in d["segments"] if s["name"] == "l_foot")["points"].update(l_ball=[-0.05, -0.039]),

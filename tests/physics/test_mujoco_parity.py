@@ -154,6 +154,10 @@ def test_the_toes_are_a_segment_on_an_mtp_hinge_in_mujoco_too():
         assert model.body(model.jnt_bodyid[model.joint(f"{side}_mtp").id]).name == f"{side}_toes"
         for point in ("heel", "ball", "toe"):
             assert model.geom(f"{side}_{point}_contact").type == mujoco.mjtGeom.mjGEOM_SPHERE
+        # the light toes' contact is stiffer (``mujoco.toes_contact_solref``), the rest as human13's
+        assert tuple(model.geom_solref[model.geom(f"{side}_toe_contact").id]) == body.mujoco["toes_contact_solref"]
+        assert tuple(model.geom_solref[model.geom(f"{side}_ball_contact").id]) == body.mujoco["contact_solref"]
+        assert body.mujoco["toes_contact_solref"][0] < body.mujoco["contact_solref"][0]
     assert "r_mtp" not in [spring.actuator(i).name for i in range(spring.nu)] and spring.nu == 10
     kin = Kinematics(body)
     q = np.zeros((2, body.n_coordinates))
