@@ -32,9 +32,13 @@ def perturbed(name: str, seed: int, body: str | None = None):
     return predict(load_scenario(name, body=body), perturbation=(1e-9, seed))
 
 
-@pytest.mark.parametrize("seed", SEEDS)
+#: The body with toes solves 2.5 times as slowly: two seeds each here; all five, for the three scenarios, with
+#: ``python benchmarks/bench_rounding.py --body human15`` (docs/benchmarks.md#toes-robustness).
+TOES_SEEDS = range(2)
+
+
 @pytest.mark.parametrize("name", ["push-500", "climb-0.5", "walk"])
-@pytest.mark.parametrize("body", [None, "human15"])
+@pytest.mark.parametrize("body, seed", [(None, s) for s in SEEDS] + [("human15", s) for s in TOES_SEEDS])
 def test_a_perturbed_start_converges_to_the_same_motion(name, seed, body):
     """On the scenario's body (human13) and on the body with toes."""
     pred = perturbed(name, seed, body)
