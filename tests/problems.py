@@ -53,8 +53,8 @@ def small_problem(form: str = "per-sample", standing: bool = False, body: str = 
            "loads": [{"point": "shoulder", "force": [-80.0, 10.0], "moment": 3.0},
                      {"name": "bag", "points": ["r_hand", "l_hand"], "mass": 6.0, "clear_of_trunk": 0.2},
                      {"points": ["r_elbow", "l_elbow"], "force": [-20.0, 4.0], "handle": 1.0}],
-           "stepping": {"pattern": STANDING if standing else ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"],
-                        "total_time": 2.6},
+           "stepping": {"pattern": STANDING if standing else WALKING if body == "human13" else TOES_WALKING,
+                        "total_time": 2.6 if standing or body == "human13" else 1.3},
            "boundary": [{"point": "l_toe", "at": "start", "x": 0.0},
                         {"point": "r_hand", "at": "end", "x": 1.0, "y": 0.8}],
            "samples_per_stage": 4,
@@ -73,6 +73,12 @@ def small_problem(form: str = "per-sample", standing: bool = False, body: str = 
 MIN_NORMAL = 0.1
 #: Draws tried before a case fails (the first passes in every case but the standing problem's).
 MAX_DRAWS = 50
+
+#: The small problem's pattern, and on another body (with toes: each single support two stages) one step, so
+#: that its derivative cases cost no more than the rigid body's: a double support on the forefoot, a single
+#: support's flat and heel-off parts, a double support; mirrored ends.
+WALKING = ["LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS"]
+TOES_WALKING = ["LDS", "LSS", "RDS"]
 
 #: The standing problem's pattern: off a standing stage, three steps, onto one.
 STANDING = ["LST", "LSS", "RDS", "RSS", "LDS", "LSS", "RST"]

@@ -25,7 +25,7 @@ shared ``Evaluation`` and states its bounds ``lower <= g(x) <= upper``;
 constants live in the bounds.
 """
 
-from pipeline.formulation.boundary import Boundary, StageDurations, TotalTime
+from pipeline.formulation.boundary import Boundary, SingleSupportDurations, StageDurations, TaskStates, TotalTime
 from pipeline.formulation.carry import TrunkClearance
 from pipeline.formulation.catalog import BUILT_IN, formulation_keys
 from pipeline.formulation.contact import Clearance, NoSlip, StanceHeight
@@ -36,6 +36,7 @@ from pipeline.formulation.handle import HandleGrip
 from pipeline.formulation.integral import Integral
 from pipeline.formulation.layout import Layout, Samples, samples_per_stage
 from pipeline.formulation.options import CONSTRAINT_FORMS, Options, options_from
+from pipeline.formulation.passive import PassiveTorque
 from pipeline.formulation.problem import BOUNDS_TOLERANCE, Problem
 from pipeline.formulation.support import MARGIN_RAMP, Friction, NormalForce, ZMPSupport
 from pipeline.formulation.term import (
@@ -57,7 +58,7 @@ from pipeline.formulation.term import (
 __all__ = ["Boundary", "BOUNDS_TOLERANCE", "BUILT_IN", "Clearance", "ComAccelerationCost", "Constraint",
            "CONSTRAINT_FORMS", "CoordinateResidualCost", "Cost", "DegenerateStages", "EffortCost", "Evaluation",
            "formulation_keys", "Friction", "HandleGrip", "Integral", "Layout", "MARGIN_RAMP", "NonFiniteError",
-           "NormalForce", "NoSlip", "Options", "options_from", "PHASES", "PostureCost", "Problem", "register",
-           "REGISTRY", "ResidualCost", "Samples", "samples_per_stage", "SmoothnessCost", "StabilityCost",
-           "StageDurations", "StanceHeight", "StrengthLimit", "Term", "terms", "TermValue", "time_integral",
-           "TotalTime", "TrunkClearance", "unregister", "ZMPSupport"]
+           "NormalForce", "NoSlip", "Options", "options_from", "PassiveTorque", "PHASES", "PostureCost", "Problem",
+           "register", "REGISTRY", "ResidualCost", "Samples", "samples_per_stage", "SingleSupportDurations",
+           "SmoothnessCost", "StabilityCost", "StageDurations", "StanceHeight", "StrengthLimit", "TaskStates",
+           "Term", "terms", "TermValue", "time_integral", "TotalTime", "TrunkClearance", "unregister", "ZMPSupport"]

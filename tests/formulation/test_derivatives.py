@@ -224,7 +224,9 @@ def test_registry_covers_every_formulation_term():
              formulation.CoordinateResidualCost}
     classes = {obj for _, obj in inspect.getmembers(formulation, inspect.isclass)
                if issubclass(obj, formulation.Term) and obj not in bases and not obj.__name__.startswith("_")}
-    covered = {"Integral"} | {c.__name__ for c in classes if f"formulation.{c.name}" in REGISTRY}
+    assert set(formulation.BUILT_IN) <= classes, "a built-in term is not exported"
+    covered = {"Integral"} | {c.__name__ for c in classes
+                              if {f"formulation.{c.name}", f"formulation.toes.{c.name}"} & set(REGISTRY)}
     assert {c.__name__ for c in classes} <= covered, "a term is missing from REGISTRY"
 
 
@@ -255,7 +257,9 @@ def test_jacobian_matches_finite_differences(name, seed, body, kin):
     assert result.passed, str(result)
 
 
-@pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots", "formulation.strength"])
+@pytest.mark.parametrize("name", ["kinematics.acc/q", "zmp.x/q", "bspline.order2/knots", "formulation.strength",
+                                  "formulation.toes.zmp_support", "formulation.toes.single_support_durations",
+                                  "formulation.toes.passive_torque"])
 def test_checker_rejects_a_sign_flipped_jacobian(name, body, kin):
     fun, jac, x0 = REGISTRY[name](np.random.default_rng(0), body, kin)
     result = check_jacobian(name, fun, lambda x: -jac(x), x0, rtol=RTOL)
