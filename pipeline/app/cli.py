@@ -180,7 +180,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
     if args.output:
         check_output(args.output, "file")
-    path = export(load_motion(args.directory), args.format, args.rate, args.output)
+    path = export(load_motion(args.directory), args.format, args.rate, args.output, args.names)
     print(f"wrote {path}")
     return EXIT_OK
 
@@ -347,7 +347,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = _run_directory_command(sub, "export", "export the motion as an OpenSim .mot or a resampled CSV")
     p.add_argument("--format", choices=["mot", "csv"], required=True, help="file format")
     p.add_argument("--rate", type=float, default=100.0, help="samples per second [100]")
-    p.add_argument("-o", "--output", help="file to write [DIR/motion.mot or DIR/motion_<rate>hz.csv]")
+    p.add_argument("--names", choices=["gaitzmp", "opensim"], default="gaitzmp",
+                   help="column names: gaitzmp's coordinates, or OpenSim's gait models' names, signs and gravity "
+                        "frame (hip_flexion_r, knee_angle_r, pelvis_tilt, ...; .mot only) [gaitzmp]")
+    p.add_argument("-o", "--output", help="file to write [DIR/motion.mot (motion_opensim.mot with --names "
+                   "opensim) or DIR/motion_<rate>hz.csv]")
     p.set_defaults(run=_cmd_export)
 
     p = _run_directory_command(sub, "view", "play the motion in MuJoCo's viewer (needs a screen)")

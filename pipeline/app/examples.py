@@ -45,14 +45,16 @@ exit status: 0 converged (and every check passed), 2 bad input, 3 not converged 
   gaitzmp render runs/walk -o walk.mp4
   gaitzmp render runs/walk -o walk.gif --source replay --width 320 --height 240 --fps 15""",
     "export": """examples:
-  gaitzmp export runs/walk --format mot    runs/walk/motion.mot, for OpenSim
+  gaitzmp export runs/walk --format mot    runs/walk/motion.mot, gaitzmp's coordinate names
+  gaitzmp export runs/walk --format mot --names opensim     runs/walk/motion_opensim.mot, OpenSim's names
   gaitzmp export runs/walk --format csv --rate 200 -o walk.csv""",
     "view": """examples:
   gaitzmp view runs/walk
   gaitzmp view runs/walk --speed 0.25      at a quarter of real time""",
     "run": """examples:
   gaitzmp run walk -o runs/walk            optimize, validate, report: one exit status
-  gaitzmp run models/examples/push-250-handle.yaml""",
+  gaitzmp run models/examples/push-250-handle.yaml
+  gaitzmp run walk --body human15          on the body with toes, into runs/walk-human15""",
     "sweep": """examples:
   gaitzmp sweep models/sweeps/push-force.yaml -o runs/push-force
   gaitzmp sweep models/sweeps/slope.yaml --workers 2 --warm-start neighbour

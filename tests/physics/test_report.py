@@ -101,6 +101,45 @@ def test_mot_export_reads_back_with_header_degrees_and_values(push_run):
     assert np.allclose(data[:, 1:3], q[:, :2], atol=1e-9)                 # translations stay in metres
 
 
+def test_mot_export_in_opensims_names_signs_and_frame(push_run, tmp_path):
+    """``--names opensim``: the columns of OpenSim's gait models, with the signs the docstring of
+    ``validate.report.opensim`` states: the knee negative in flexion (so at most 0 throughout, the swing
+    included), the hips and ankles as the plan's angles, the pelvis tilt the trunk's from the gravity-vertical,
+    lumbar extension 0."""
+    from pipeline.app.cli import main
+    from validate.report.export import read_mot
+
+    assert main(["export", str(push_run), "--format", "mot", "--names", "opensim"]) == 0
+    header, columns, data = read_mot(push_run / "motion_opensim.mot")
+    assert columns == ["time", "pelvis_tx", "pelvis_ty", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+                       "hip_flexion_l", "knee_angle_l", "ankle_angle_l", "pelvis_tilt", "arm_flex_r", "elbow_flex_r",
+                       "arm_flex_l", "elbow_flex_l", "lumbar_extension"]
+    col = {name: data[:, k] for k, name in enumerate(columns)}
+    plan = load_plan(push_run)
+    q = plan.state(data[:, 0])[0]
+    ix = plan.body.coordinate_index
+    assert col["knee_angle_r"].max() <= 0.0 and col["knee_angle_l"].max() <= 0.0 and col["knee_angle_r"].min() < -40
+    np.testing.assert_allclose(col["hip_flexion_r"], np.degrees(q[:, ix("r_hip")]), atol=1e-6)
+    np.testing.assert_allclose(col["ankle_angle_l"], np.degrees(q[:, ix("l_ankle")]), atol=1e-6)
+    assert col["pelvis_tilt"].max() < 0.0                          # push-250 leans forward: tilted forward
+    assert not col["lumbar_extension"].any()
+
+
+def test_opensims_frame_is_the_gravity_frame_on_a_slope():
+    """On a slope the pelvis tilt is the trunk's angle from the gravity-vertical and the translations turn with
+    the ground: a body standing upright on a 0.2 rad slope (trunk -0.2 in the ground frame) is upright in
+    OpenSim, and a point 1 m along the slope is (cos 0.2, sin 0.2); a body without OpenSim names is refused."""
+    from validate.report.opensim import opensim_columns
+
+    coordinates = ("pelvis_x", "pelvis_y", "trunk", "r_knee")
+    names, values, angles = opensim_columns(np.array([[1.0, 0.0, -0.2, -0.5]]), coordinates, 0.2)
+    assert names == ["pelvis_tx", "pelvis_ty", "pelvis_tilt", "knee_angle_r", "lumbar_extension"]
+    np.testing.assert_allclose(values[0], [np.cos(0.2), np.sin(0.2), 0.0, -0.5, 0.0], atol=1e-15)
+    assert angles == [False, False, True, True, True]
+    with pytest.raises(InputError, match="no OpenSim name for the body's coordinate 'neck'"):
+        opensim_columns(np.zeros((1, 4)), ("pelvis_x", "pelvis_y", "trunk", "neck"), 0.0)
+
+
 def test_csv_export_is_the_spline_at_the_requested_rate(push_run, tmp_path):
     from pipeline.app.cli import main
 
@@ -119,6 +158,9 @@ def test_export_refuses_a_bad_rate(push_run, capsys):
     assert main(["export", str(push_run), "--format", "csv", "--rate", "0"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--rate" in err
+    assert main(["export", str(push_run), "--format", "csv", "--names", "opensim"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--names" in err and "--format mot" in err
 
 
 def test_view_without_a_display_says_so(push_run, monkeypatch, capsys):

@@ -4,8 +4,9 @@ Both are sampled from the B-spline of ``solution.npz`` at a uniform rate, so
 any rate works.  The ``.mot`` file is OpenSim's Storage format (header,
 ``endheader``, a tab-separated table with ``time`` first); angles are in
 degrees (``inDegrees=yes``), the pelvis translations in metres, and the
-column names are this model's coordinate names (docs/models.md#names), so the
-motion opens in OpenSim next to a model that uses the same names.
+column names are this model's coordinate names (docs/models.md#names), or, with
+``names="opensim"``, OpenSim's gait models' names, signs and frame
+(``validate.report.opensim``), so that the file plays on such a model as it is.
 """
 
 from __future__ import annotations
@@ -16,8 +17,11 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.files.atomic import atomic_write_text
+from validate.report.opensim import opensim_columns
 
 FORMATS = ("mot", "csv")
+#: Column names of an export: this model's, or OpenSim's gait models' (``.mot`` only).
+NAMES = ("gaitzmp", "opensim")
 DEFAULT_RATE_HZ = 100.0
 MAX_RATE_HZ = 100000.0
 
@@ -31,15 +35,16 @@ def sample_times(total_time: float, rate_hz: float) -> np.ndarray:
     return t if t[-1] >= total_time - 1e-12 else np.append(t, total_time)
 
 
-def mot_text(name: str, t: np.ndarray, q: np.ndarray, coordinates, kinds) -> str:
-    """OpenSim ``.mot`` text: angles (``kinds`` 'hinge') in degrees, translations in metres."""
+def mot_text(name: str, t: np.ndarray, q: np.ndarray, coordinates, kinds, note: str | None = None) -> str:
+    """OpenSim ``.mot`` text: angles (``kinds`` 'hinge') in degrees, translations in metres; ``note``: the header
+    line that says which is which (the default names gaitzmp's pelvis translations)."""
     values = np.array(q, float, copy=True)
     for i, kind in enumerate(kinds):
         if kind == "hinge":
             values[:, i] = np.degrees(values[:, i])
     lines = [name, "version=1", f"nRows={len(t)}", f"nColumns={1 + len(coordinates)}", "inDegrees=yes", "",
              "Units are S.I. units (second, meters, Newtons, ...)",
-             "Angles are in degrees; pelvis_x and pelvis_y are translations in meters.", "endheader",
+             note or "Angles are in degrees; pelvis_x and pelvis_y are translations in meters.", "endheader",
              "\t".join(["time", *coordinates])]
     lines += ["\t".join(f"{v:.10g}" for v in (tk, *row)) for tk, row in zip(t, values, strict=True)]
     return "\n".join(lines) + "\n"
@@ -63,18 +68,30 @@ def read_mot(path) -> tuple[dict, list[str], np.ndarray]:
     return header, columns, data
 
 
-def export(motion, fmt: str, rate_hz: float = DEFAULT_RATE_HZ, output=None) -> Path:
-    """Write ``motion.mot`` or ``motion_<rate>hz.csv`` (or ``output``) atomically; returns the path."""
+def export(motion, fmt: str, rate_hz: float = DEFAULT_RATE_HZ, output=None, names: str = "gaitzmp") -> Path:
+    """Write ``motion.mot`` or ``motion_<rate>hz.csv`` (or ``output``) atomically; returns the path.  ``names``:
+    ``gaitzmp`` (this model's coordinates) or ``opensim`` (OpenSim's names, signs and gravity frame; ``.mot``)."""
 
     if fmt not in FORMATS:
         raise InputError("command line", "--format", f"expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    if names not in NAMES:
+        raise InputError("command line", "--names", f"expected one of {', '.join(NAMES)}, got {names!r}")
+    if names == "opensim" and fmt != "mot":
+        raise InputError("command line", "--names", "OpenSim's names are for --format mot; the CSV keeps gaitzmp's")
     t = sample_times(motion.total_time, rate_hz)
     q, qd, qdd = motion.state(t)
     body = motion.body
     d = Path(motion.directory)
     if fmt == "mot":
-        path = Path(output) if output else d / "motion.mot"
-        atomic_write_text(path, mot_text(motion.scenario.name, t, q, body.coordinates, body.kinds))
+        path = Path(output) if output else d / ("motion_opensim.mot" if names == "opensim" else "motion.mot")
+        if names == "opensim":
+            columns, values, angles = opensim_columns(q, body.coordinates, motion.scenario.slope)
+            text = mot_text(motion.scenario.name, t, values, columns, ["hinge" if a else "slide" for a in angles],
+                            "Angles are in degrees, OpenSim's signs; pelvis_tx and pelvis_ty are the hip centre's "
+                            "translations in meters, in the gravity frame (gaitzmp's validate.report.opensim).")
+        else:
+            text = mot_text(motion.scenario.name, t, q, body.coordinates, body.kinds)
+        atomic_write_text(path, text)
     else:
         path = Path(output) if output else d / f"motion_{rate_hz:g}hz.csv"
         atomic_write_text(path, csv_text(t, q, qd, qdd, body.coordinates))
