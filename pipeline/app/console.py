@@ -42,6 +42,8 @@ class SweepProgress:
             self.bar.refresh()
         elif row is not None:
             verdict = "passed" if row.get("passed") else row.get("status")
+            if row.get("passed") and row.get("within_strength") is not None:
+                verdict += " within strength" if row["within_strength"] else ", beyond strength"
             print(f"  [{state['done']}/{state['total']}] {row['dir']}: {verdict}"
                   + (f", {row['solve_s']:.1f} s" if isinstance(row.get("solve_s"), float) else "")
                   + f" ({state['running']} running, {state['failed']} failed, {state['elapsed_s']:.0f} s)",

@@ -68,6 +68,9 @@ def summary_row(summary: dict, scenario) -> dict:
             joint = name.removeprefix("peak_torque_")
             row[f"peak_torque_Nm_per_kg.{joint}"] = figure["value"]
             row[f"strength_fraction.{joint}"] = figure.get("strength_fraction")
+    fractions = [v for k, v in row.items() if k.startswith("strength_fraction.") and v is not None]
+    # every joint within the body's strength (None: a body without strengths, nothing to judge by)
+    row["within_strength"] = bool(max(fractions) <= 1.0) if fractions else None
     for name in ("trunk_lean_mean", "trunk_lean_max"):
         row[f"{name}_deg"] = realism.get(name, {}).get("value")
     bw = between.get("normal_force_min_bw")

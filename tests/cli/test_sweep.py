@@ -436,3 +436,45 @@ def test_a_row_carries_each_object_s_inertial_force():
     failed = {**summary, "status": "infeasible", "converged": False,
               "free_ends_probe": {"status": "converged", "converged": True}}
     assert summary_row(failed, load_scenario("pickup-250"))["free_ends_probe"] == "converged"
+
+
+def test_a_row_says_whether_every_joint_stayed_within_strength():
+    """``within_strength``: every joint's peak torque within the body's strength (True), one beyond it (False), a
+    body without strengths (None); the progress line tells a pass within strength from one beyond it."""
+    from pipeline.app.console import SweepProgress
+    from pipeline.app.sweeptable import summary_row
+    from pipeline.scenario.reader import load_scenario
+
+    summary = {"status": "converged", "converged": True, "message": "", "strategy": {"name": "direct"},
+               "iterations": 9, "wall_time_s": 1.0, "cost": 0.5, "max_violation": 0.0, "total_time_s": 2.6,
+               "stage_durations_s": [1.3, 1.3], "step_lengths_m": [0.5]}
+
+    def realism(ankle):
+        return {"realism": {"peak_torque_ankle": {"value": 3.0 * ankle, "strength_fraction": ankle},
+                            "peak_torque_hip": {"value": 1.2, "strength_fraction": 0.4}}}
+
+    scenario = load_scenario("push-500")
+    assert summary_row({**summary, **realism(0.81)}, scenario)["within_strength"] is True
+    beyond = summary_row({**summary, **realism(1.41)}, scenario)
+    assert beyond["within_strength"] is False
+    assert summary_row(summary, scenario)["within_strength"] is None
+    import contextlib
+    import io
+
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        SweepProgress(1)({"done": 1, "total": 1, "running": 0, "failed": 0, "elapsed_s": 1.0, "skipped": 0},
+                         {**beyond, "passed": True, "dir": "000-f"})
+    assert "passed, beyond strength" in text.getvalue()
+
+
+def test_a_sweep_axis_is_labelled_with_its_quantity_and_a_resisting_force_grows_to_the_right():
+    from validate.report.sweep_figure import axis_label
+
+    label, sign = axis_label("loads[0].force[0]", [0.0, -100.0, -600.0])
+    assert sign == -1.0 and label.startswith("force along the ground, its magnitude [N]")
+    assert axis_label("loads[0].force[0]", [-100.0, 100.0]) == ("force along the ground [N]  (loads[0].force[0])",
+                                                                 1.0)
+    assert axis_label("body.mass", [60, 80])[0] == "body mass [kg]  (body.mass)"
+    assert axis_label("ground.slope", [0.1])[0] == "ground slope [rad]  (ground.slope)"
+    assert axis_label("formulation.effort_weight", [1.0])[0] == "cost weight  (formulation.effort_weight)"

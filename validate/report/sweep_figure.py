@@ -8,6 +8,10 @@ band and its status (a point that did not converge has no figures drawn:
 they are those of an infeasible motion).  2-D: a map of each point's
 status and a map of one chosen column (the sweep file's ``figure``).  More
 axes: the 1-D panels against the point index.  Drawn from the rows alone.
+
+An axis is labelled with the quantity its field path holds and its unit (``axis_label``), a force along the
+ground as its magnitude when all its values share a sign (a push's resistance, ``loads[0].force[0]`` from 0 to
+-600, grows to the right); the torque panel draws each joint's strength as a dashed line of its colour.
 """
 
 from __future__ import annotations
@@ -32,14 +36,57 @@ def _column(rows: list[dict], name: str) -> np.ndarray:
     return np.array([_number(r.get(name)) for r in rows])
 
 
+#: What a field path's values are, by its last part: (quantity, unit).  A path not listed is shown as it is.
+QUANTITIES = {
+    "mass": ("mass", "kg"), "height": ("body height", "m"), "slope": ("ground slope", "rad"),
+    "friction": ("ground friction coefficient", ""), "total_time": ("total time", "s"), "x": ("target x", "m"),
+    "y": ("target y", "m"), "moment": ("applied moment", "N m"), "handle": ("handle height", "m"),
+    "clear_of_trunk": ("object clear of the trunk", "m"), "model": ("body model", ""),
+    "samples_per_stage": ("samples per stage", ""),
+}
+FORCE_COMPONENTS = {"force[0]": "along the ground", "force[1]": "normal to the ground"}
+
+
+def axis_label(path: str, values) -> tuple[str, float]:
+    """The label of an axis of field ``path`` (quantity, unit, and the path itself) and the sign to draw its
+    values with: -1 for a force whose values are all 0 or below (drawn as its magnitude), else 1."""
+    last = path.rsplit(".", 1)[-1]
+    numbers = [v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if last in FORCE_COMPONENTS:
+        negative = bool(numbers) and max(numbers) <= 0.0
+        what = f"force {FORCE_COMPONENTS[last]}" + (", its magnitude" if negative else "")
+        return f"{what} [N]  ({path})", -1.0 if negative else 1.0
+    if last in QUANTITIES:
+        quantity, unit = QUANTITIES[last]
+        prefix = "body " if path == "body.mass" else ""
+        return f"{prefix}{quantity}" + (f" [{unit}]" if unit else "") + f"  ({path})", 1.0
+    if last.endswith("_weight"):
+        return f"cost weight  ({path})", 1.0
+    return path, 1.0
+
+
 def _axis(rows: list[dict], path: str | None) -> tuple[np.ndarray, list[str] | None]:
-    """x positions of the rows along an axis: its values when numeric, else their index with the values as labels."""
+    """x positions of the rows along an axis: its values when numeric (a force drawn as ``axis_label`` says),
+    else their index with the values as labels."""
     if path is None:
         return np.arange(len(rows), dtype=float), None
     x = _column(rows, path)
     if np.all(np.isfinite(x)):
-        return x, None
+        return axis_label(path, [r.get(path) for r in rows])[1] * x, None
     return np.arange(len(rows), dtype=float), [str(r.get(path)) for r in rows]
+
+
+def _strengths(rows: list[dict]) -> dict[str, float]:
+    """Each joint kind's strength [N m/kg], from the rows' peak torque and its strength fraction (the median
+    over the points: the body's strength per kg is one number per joint kind)."""
+    out = {}
+    for joint, peak in _joint_peaks(rows).items():
+        fraction = _column(rows, f"strength_fraction.{joint}")
+        ratio = peak / fraction
+        ratio = ratio[np.isfinite(ratio) & (fraction > 0)]
+        if len(ratio):
+            out[joint] = float(np.median(ratio))
+    return out
 
 
 def _verdict(row: dict) -> str:
@@ -73,9 +120,12 @@ def _lines(sweep: dict, rows: list[dict], axis: str | None, path: Path) -> None:
         labels = [labels[i] for i in order]
     shown = [r if r.get("converged") else {} for r in rows]      # a motion that did not converge: no figures
     fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    strengths = _strengths(shown)
     for kind, peak in _joint_peaks(shown).items():
-        axes[0].plot(x, peak, "o-", label=kind)
-    axes[0].set_ylabel("peak joint torque [N m/kg]")
+        (line,) = axes[0].plot(x, peak, "o-", label=kind)
+        if kind in strengths:
+            axes[0].axhline(strengths[kind], color=line.get_color(), ls="--", lw=0.8, alpha=0.7)
+    axes[0].set_ylabel("peak joint torque [N m/kg]\n(dashed: strength)")
     axes[0].legend(ncol=3, fontsize=8)
     axes[1].plot(x, _column(shown, "trunk_lean_mean_deg"), "o-", label="mean")
     axes[1].plot(x, _column(shown, "trunk_lean_max_deg"), "s--", label="max")
@@ -99,7 +149,7 @@ def _lines(sweep: dict, rows: list[dict], axis: str | None, path: Path) -> None:
         axes[3].plot([x[i]], [0.0], "x", color="#d62728", ms=9, mew=2)
     if labels is not None:
         axes[3].set_xticks(x, labels, rotation=30, fontsize=7)
-    axes[3].set_xlabel(axis or "point")
+    axes[3].set_xlabel(axis_label(axis, [r.get(axis) for r in rows])[0] if axis else "point")
     passed = sum(bool(r.get("passed")) for r in rows)
     fig.suptitle(f"sweep {sweep['name']}: {passed} of {len(rows)} points passed (red: not passed)")
     fig.tight_layout()
@@ -132,11 +182,12 @@ def _map(sweep: dict, rows: list[dict], path: Path) -> None:
                 axes[1].text(j, i, f"{value[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
     fig.colorbar(im, ax=axes[1], label=sweep["figure"])
     axes[1].set_title(f"{sweep['figure']} (passed points)")
+    (label_a, sign_a), (label_b, sign_b) = axis_label(a, va), axis_label(b, vb)
     for ax in axes:
-        ax.set_xticks(range(m), [f"{v}" for v in vb], fontsize=7)
-        ax.set_yticks(range(n), [f"{v}" for v in va], fontsize=7)
-        ax.set_xlabel(b)
-        ax.set_ylabel(a)
+        ax.set_xticks(range(m), [f"{sign_b * v:g}" if sign_b < 0 else f"{v}" for v in vb], fontsize=7)
+        ax.set_yticks(range(n), [f"{sign_a * v:g}" if sign_a < 0 else f"{v}" for v in va], fontsize=7)
+        ax.set_xlabel(label_b)
+        ax.set_ylabel(label_a)
     fig.suptitle(f"sweep {sweep['name']}")
     fig.tight_layout()
     save_figure(fig, path)
