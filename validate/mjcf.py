@@ -270,8 +270,11 @@ def qpos_index(model: mujoco.MjModel, body: Body) -> np.ndarray:
 
 
 def model_table(model: mujoco.MjModel, body: Body) -> str:
-    """A text table of the model: bodies, masses, CoM positions, joint ranges, total mass."""
-    lines = [f"{'body':<13} {'mass kg':>8} {'com x':>8} {'com z':>8}  {'joint':<11} {'range rad':>17}"]
+    """A text table of the model in the body model's axes (x forward, y up; MuJoCo's z is our y): bodies,
+    masses, centres of mass [m] relative to each body's origin, each joint's range in degrees as the body model
+    limits it (the trunk's too, which MuJoCo's floating base leaves free), the total mass, and the named points
+    a scenario's loads and targets may name."""
+    lines = [f"{'body':<13} {'mass kg':>8} {'com x m':>8} {'com y m':>8}  {'joint':<11} {'range deg':>17}"]
     for b in range(1, model.nbody):
         name = model.body(b).name
         if model.body_jntnum[b] == 0:                   # a carried object's share, welded
@@ -279,10 +282,15 @@ def model_table(model: mujoco.MjModel, body: Body) -> str:
         else:
             jnt = model.body_jntadr[b] + model.body_jntnum[b] - 1
             jname = model.joint(jnt).name
-            rng = model.jnt_range[jnt]
-            rtxt = f"[{rng[0]:+.2f}, {rng[1]:+.2f}]" if model.jnt_limited[jnt] else "unlimited"
+            if jname in body.coordinates:
+                i = body.coordinate_index(jname)
+                lo, hi = (np.degrees(v) if np.isfinite(v) else v for v in (body.lower[i], body.upper[i]))
+                rtxt = "unlimited" if not (np.isfinite(lo) or np.isfinite(hi)) else f"[{lo:+.0f}, {hi:+.0f}]"
+            else:                                       # the floating base's own joint
+                rtxt = "free"
         ipos = model.body_ipos[b]
         lines.append(f"{name:<13} {model.body_mass[b]:8.3f} {ipos[0]:8.4f} {ipos[2]:8.4f}  {jname:<11} {rtxt:>17}")
     lines.append(f"total mass {model.body_mass.sum():.3f} kg; {model.nsite} sites, "
-                 f"{model.nu} actuators, gravity {np.round(model.opt.gravity, 4).tolist()} m/s^2")
+                 f"{model.nu} actuators, gravity {np.round(model.opt.gravity[[0, 2]], 4).tolist()} m/s^2 (x, y)")
+    lines.append("points loads and targets may name: " + ", ".join(body.point_names))
     return "\n".join(lines)
