@@ -16,7 +16,9 @@ def test_model_writes_a_loadable_file_and_a_table(tmp_path, capsys):
     out = tmp_path / "model.xml"
     assert main(["model", "-o", str(out), "--mass", "70", "--height", "1.6", "--slope", "0.3"]) == 0
     text = capsys.readouterr().out
-    assert "total mass 70.000 kg" in text and "r_thigh" in text and "[-0.52, +2.09]" in text
+    assert "total mass 70.000 kg" in text and "r_thigh" in text and "[-30, +120]" in text     # degrees
+    assert "com y m" in text and "trunk              [-90, +30]" in text        # the body's axes and limits
+    assert "points loads and targets may name: hip, shoulder" in text
     model = mujoco.MjModel.from_xml_path(str(out))
     assert model.body_mass.sum() == pytest.approx(70.0)
     assert model.opt.gravity[0] == pytest.approx(-9.81 * 0.29552020666133955)
