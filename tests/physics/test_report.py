@@ -44,6 +44,24 @@ def test_report_draws_four_figures_that_are_not_blank(push_run, capsys):
     assert "frames.png" in capsys.readouterr().out
 
 
+def test_the_joint_figures_run_over_the_gait_cycle_of_a_steady_task_and_over_time_at_rest(push_run, tmp_path):
+    """push-250 is steady: x is % of the gait cycle, 0 at its first right heel strike (the start of RDS) and 100
+    at the next; a pickup from rest to rest keeps time."""
+    import dataclasses
+
+    from pipeline.files.motion import load_motion
+    from validate.report.figures import gait_axis
+
+    motion = load_motion(push_run)
+    axis, label = gait_axis(motion)
+    strikes = [motion.stage_times[j] for j, st in enumerate(motion.stages) if st.kind == "RDS"]
+    assert label.startswith("% of the gait cycle (0: right heel strike")
+    np.testing.assert_allclose(axis(np.array(strikes[:2])), [0.0, 100.0], atol=1e-9)
+    rest = dataclasses.replace(motion, scenario=dataclasses.replace(motion.scenario, boundary_states=("rest", "rest")))
+    axis, label = gait_axis(rest)
+    assert label == "t [s]" and axis(np.array([0.7]))[0] == 0.7
+
+
 def test_run_ends_with_the_report(tmp_path):
     from pipeline.app.cli import main
 

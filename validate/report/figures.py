@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.analysis.anatomy import anatomical_angles, anatomical_moments
 from pipeline.errors import InputError
 from pipeline.files.formats import check_format_version
 from pipeline.model.kinematics import Kinematics
@@ -26,14 +27,32 @@ from validate.report.mpl import require_matplotlib
 from validate.report.mpl import save_figure as _save
 
 
-def _stage_shading(ax, motion):
-    """Shade single-support stages and name every stage along the top of ``ax``."""
-    edges = motion.stage_times
+def _stage_shading(ax, motion, axis=None):
+    """Shade single-support stages and name every stage along the top of ``ax``; ``axis`` maps times [s] to
+    the panel's x (``gait_axis``; None: time itself)."""
+    edges = motion.stage_times if axis is None else axis(motion.stage_times)
     for j, st in enumerate(motion.stages):
         if st.support == "SS":
             ax.axvspan(edges[j], edges[j + 1], color="0.92", zorder=0)
         ax.text(0.5 * (edges[j] + edges[j + 1]), 1.0, st.name, transform=ax.get_xaxis_transform(),
                 ha="center", va="bottom", fontsize=7)
+
+
+def gait_axis(motion):
+    """The x axis of the joint figures: % of the gait cycle for a periodic (steady) task, from the first right
+    heel strike (the start of a stage with the right heel down after one without it; the left heel when the
+    right lands only once), a cycle lasting until the same heel lands again; time [s] for a task that starts or
+    ends at rest, or one with fewer than two strikes of a heel.  Returns (times -> x, the axis label)."""
+    if tuple(motion.scenario.boundary_states) == ("steady", "steady"):
+        sts, edges = motion.stages, motion.stage_times
+        for side, heel in (("right", "RH"), ("left", "LH")):
+            strikes = [edges[j] for j in range(1, len(sts))
+                       if heel in sts[j].contact and heel not in sts[j - 1].contact]
+            if len(strikes) >= 2:
+                t0, cycle = strikes[0], strikes[1] - strikes[0]
+                return (lambda t, t0=t0, cycle=cycle: 100.0 * (np.asarray(t, float) - t0) / cycle,
+                        f"% of the gait cycle (0: {side} heel strike, a cycle {cycle:.2f} s)")
+    return (lambda t: np.asarray(t, float)), "t [s]"
 
 
 def frames_figure(motion, path: Path, layout: str = "spread") -> None:
@@ -83,26 +102,34 @@ def zmp_figure(motion, path: Path, validation: dict | None = None, replay=None) 
     _save(fig, path)
 
 
-def series_figure(motion, t, columns: dict[str, np.ndarray], ylabel: str, title: str, path: Path) -> None:
-    """A grid of time series (``joints.png``, ``torques.png``), stages shaded in each panel."""
+def series_figure(motion, t, columns: dict, title: str, path: Path, axis=None, xlabel: str = "t [s]",
+                  guides: dict | None = None) -> None:
+    """A grid of series (``joints.png``, ``torques.png``), stages shaded in each panel: ``columns`` maps each
+    panel's name to (its title with unit, values (n,)) at the times ``t``; ``axis`` maps times to x (``gait_axis``);
+    ``guides`` maps a panel's name to values drawn as dashed lines (a joint's strength)."""
     plt = require_matplotlib()
     names = list(columns)
     ncol = 3
     nrow = int(np.ceil(len(names) / ncol))
+    x = t if axis is None else axis(t)
     fig, axes = plt.subplots(nrow, ncol, figsize=(12, 2.2 * nrow), sharex=True, squeeze=False)
     for ax, name in zip(axes.ravel()[: len(names)], names, strict=True):
-        _stage_shading(ax, motion)
-        ax.plot(t, columns[name], lw=1.0)
-        ax.set_title(name, fontsize=8, pad=13)
+        _stage_shading(ax, motion, axis)
+        label, values = columns[name]
+        ax.plot(x, values, lw=1.0)
+        for level in (guides or {}).get(name, ()):
+            ax.axhline(level, color="tab:red", ls="--", lw=0.8)
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.set_title(label, fontsize=8, pad=13)
         ax.tick_params(labelsize=7)
     for ax in axes.ravel()[len(names):]:
         ax.set_visible(False)
-    for col in range(ncol):                       # the time axis under the last panel of every column
+    for col in range(ncol):                       # the x axis under the last panel of every column
         last = max((r for r in range(nrow) if r * ncol + col < len(names)), default=None)
         if last is not None:
             axes[last, col].tick_params(labelbottom=True)
-            axes[last, col].set_xlabel("t [s]", fontsize=8)
-    fig.suptitle(f"{title} ({ylabel})", fontsize=10)
+            axes[last, col].set_xlabel(xlabel, fontsize=8)
+    fig.suptitle(title, fontsize=10)
     # fixed margins: tight_layout measured every tick label of every panel, 1.1 s a figure of this kind
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.5 / (2.2 * nrow), top=1.0 - 0.75 / (2.2 * nrow),
                         hspace=0.85, wspace=0.18)
@@ -249,14 +276,21 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
     zmp_figure(motion, written[1], validation, replay)
     t = np.linspace(0.0, motion.total_time, max(200, int(motion.total_time * 200)))
     q, qd, qdd = motion.state(t)
-    series_figure(motion, t, {c: q[:, i] for i, c in enumerate(body.coordinates)}, "m or rad",
-                  f"{sc.name}: coordinates", written[2])
+    axis, xlabel = gait_axis(motion)
+    series_figure(motion, t, anatomical_angles(q, body.coordinates, sc.slope),
+                  f"{sc.name}: joint angles, flexion and dorsiflexion positive; the trunk's forward lean", written[2],
+                  axis, xlabel)
     kin = Kinematics(body)
     trailing, leading = support_points(motion.stages, motion.stage_at(t), body.foot_points)
     tau = joint_torques(kin, ZMPModel.on_slope(kin, sc.slope, sc.loads), q, qd, qdd,
                         trailing, leading).actuated(body)
-    series_figure(motion, t, {j: tau[:, i] for i, j in enumerate(body.actuated)}, "N m",
-                  f"{sc.name}: joint torques (inverse dynamics)", written[3])
+    moments = anatomical_moments(tau, body.actuated, body.mass)
+    strength = dict(zip(body.actuated, body.strength(), strict=True)) if all(
+        j in body.strength_per_kg for j in body.actuated) else {}
+    guides = {j: (strength[j] / body.mass, -strength[j] / body.mass) for j in strength}
+    series_figure(motion, t, {j: (label, values) for j, (label, values, _) in moments.items()},
+                  f"{sc.name}: internal joint moments by inverse dynamics, extensor and plantarflexor positive "
+                  f"(dashed: the body's strength)", written[3], axis, xlabel, guides)
     if figures:
         written.append(d / "realism.png")
         realism_figure(motion, figures, written[-1])
