@@ -34,11 +34,13 @@ page defines them, so that everyone computes the same ones:
   against the mean speed; the mean and the peak (and ``speed_mean``) over
   the walking time, as cadence.
 
-Each figure is ``{"value", "unit", "range" (or None), "source", "outside"}``;
+Each figure is ``{"value", "unit", "range" (or None), "source", "outside", "applies"}``;
 the ranges are those of healthy adults walking at a self-selected speed
-(Winter 1991 and the others cited), so for a push or a climb an ``outside``
-is information, not a fault, except for the strength ceilings, which hold
-for every task.
+(Winter 1991 and the others cited), and a figure is judged only where its
+range means something (``judged``): the walking norms (``WALKING_NORMS``) on
+unloaded walking on the level, the arm swing (``ARM_SWING``) with free arms;
+elsewhere ``outside`` is None, ``applies`` false and ``note`` says why.  The
+strength ceilings and the product rules hold for every task.
 """
 
 from __future__ import annotations
@@ -90,6 +92,15 @@ REFERENCE = {
     "arm_leg_phase": ("1", (-1.0, -0.5), "Elftman 1939; Collins et al. 2009: each arm swings against the leg "
                                          "of its side (the correlation of shoulder and hip flexion; -1 opposite)"),
 }
+#: The figures whose ranges are those of unloaded level walking (judged only there, ``judged``), and those of the
+#: arms' swing (judged only with free arms: no load, object, handle or target at a hand or an elbow).
+WALKING_NORMS = ("speed_mean", "cadence", "double_support_fraction", "knee_swing_peak", "knee_stance_min",
+                 "hip_range", "knee_range", "ankle_range", "ankle_pushoff", "trunk_lean_mean", "trunk_lean_max",
+                 "trunk_pitch_per_step", "pelvis_vertical_excursion", "mtp_dorsiflexion_peak", "heel_off_stance")
+ARM_SWING = ("shoulder_range", "elbow_range", "arm_leg_phase")
+#: The steepest ground still judged by the level-walking norms [rad]: about 1 deg.
+LEVEL_SLOPE_RAD = 0.02
+ARM_POINTS = {"r_hand", "l_hand", "r_elbow", "l_elbow"}
 #: The joint kinds whose peak torques are reported (both sides), and walking norms [N m/kg].
 TORQUE_JOINTS = ("hip", "knee", "ankle", "mtp", "shoulder", "elbow")
 WALKING_PEAK_NMKG = {"hip": 1.0, "knee": 1.0, "ankle": 1.5}
@@ -104,8 +115,33 @@ def _figure(name: str, value: float, band=None, unit=None, source=None) -> dict:
             "source": source or ref_source, "outside": outside}
 
 
+def judged(scenario) -> dict[str, str]:
+    """The figures whose ranges do not apply to this task, each with why (``WALKING_NORMS``, ``ARM_SWING``)."""
+    out = {}
+    loaded = bool(scenario.loads)
+    if loaded or abs(scenario.slope) > LEVEL_SLOPE_RAD:
+        why = ("a loaded task" if loaded else f"a {scenario.slope:g} rad slope") + "; the range is level walking's"
+        out.update(dict.fromkeys(WALKING_NORMS, why))
+    held = {ld.point for ld in scenario.loads} | {bc.point for bc in scenario.boundary}
+    if held & ARM_POINTS:
+        out.update(dict.fromkeys(ARM_SWING, "the hands hold or reach; the range is free arms'"))
+    return out
+
+
 def realism(motion, kin, zmp_model) -> dict:
-    """The realism figures of a ``pipeline.files.motion.Motion`` (see the module docstring); name -> figure."""
+    """The realism figures of a ``pipeline.files.motion.Motion`` (see the module docstring); name -> figure,
+    each judged only where its range applies (``judged``)."""
+    out = _figures(motion, kin, zmp_model)
+    skip = judged(motion.scenario)
+    for name, figure in out.items():
+        figure["applies"] = figure["range"] is not None and name not in skip
+        if name in skip and figure["range"] is not None:
+            figure["outside"], figure["note"] = None, skip[name]
+    return out
+
+
+def _figures(motion, kin, zmp_model) -> dict:
+    """Every figure with its range and verdict, before ``judged``."""
     body, sc = motion.body, motion.scenario
     t = np.linspace(0.0, motion.total_time, max(3, int(round(motion.total_time * GRID_HZ)) + 1))
     q, qd, qdd = motion.state(t)

@@ -110,6 +110,6 @@ def realism_lines(summary: dict) -> list[str]:
                      "Human realism in the docs)")
     ranged = [f for f in figures.values() if isinstance(f, dict) and f.get("outside") is not None]
     if ranged:
-        lines.append(f"realism: {len(outside(figures))} of {len(ranged)} figures outside their normative ranges "
+        lines.append(f"realism: {len(outside(figures))} of {len(ranged)} judged figures outside their normative ranges "
                      "(result.json \"realism\"; realism.png draws them)")
     return lines

@@ -258,7 +258,7 @@ def test_the_terminal_names_joints_driven_beyond_their_strength():
     ranged = [name for name, f in summary["realism"].items() if isinstance(f, dict) and f.get("outside") is not None]
     for name in ranged:                                   # two figures outside their ranges, the rest inside
         summary["realism"][name]["outside"] = name in ("cadence", "speed_mean")
-    assert realism_lines(summary)[-1].startswith(f"realism: 2 of {len(ranged)} figures outside")
+    assert realism_lines(summary)[-1].startswith(f"realism: 2 of {len(ranged)} judged figures outside")
     assert len(ranged) > 20                               # every figure with a range is counted
 
     # a scenario that already limits the torques (at the samples) is told what its limit does not cover
@@ -269,3 +269,21 @@ def test_the_terminal_names_joints_driven_beyond_their_strength():
     summary["realism"]["peak_torque_ankle"].update(value=2.97, strength_fraction=0.99)
     assert not any("beyond" in line for line in realism_lines(summary))
     assert realism_lines({**summary, "status": "infeasible", "converged": False}) == []
+
+
+def test_a_figure_is_judged_only_where_its_range_means_something():
+    """The walking norms on unloaded level walking only, the arm swing with free arms only; the strength ceilings
+    and the product rules for every task (pickup-250: a carried box at both hands)."""
+    from pipeline.analysis.realism import ARM_SWING, WALKING_NORMS, judged
+    from pipeline.scenario.reader import load_scenario
+
+    assert judged(load_scenario("walk")) == {}
+    carry = judged(load_scenario("pickup-250"))
+    assert set(carry) == set(WALKING_NORMS) | set(ARM_SWING)
+    push = judged(load_scenario("push-250"))                     # a shoulder push leaves the arms free
+    assert set(push) == set(WALKING_NORMS) and "loaded" in push["cadence"]
+    climb = judged(load_scenario("climb-0.5"))
+    assert set(climb) == set(WALKING_NORMS) and "slope" in climb["cadence"]
+    for figures in (carry, push, climb):
+        assert not any(name.startswith("peak_torque_") or name in ("jackknife_max", "speed_change")
+                       for name in figures)

@@ -173,26 +173,46 @@ def _realism_figures(figures, path: Path) -> dict:
 def realism_figure(motion, figures: dict, path: Path) -> None:
     """realism.png: each realism figure (``pipeline.analysis.realism``) against its normative range.
 
-    One row per figure with a range: the range is the grey band mapped to
-    [0, 1] on that row's own scale, the value a dot (red when outside),
-    written beside it in its unit.
+    One row per figure with a range, on one scale for all: the range is the grey band from 0 to 1, a value
+    ``(value - low) / (high - low)`` band widths along it, so "a bit out" and "far out" look as they are (a
+    value beyond the panel is drawn at its edge with an arrow and its distance).  Red: outside, green: inside,
+    grey: not judged for this task (``pipeline.analysis.realism.judged``: walking norms under a load or on a
+    slope, arm swing with the hands holding something), with why.
     """
     import matplotlib.pyplot as plt
 
     rows = [(name, f) for name, f in figures.items() if f["range"] is not None]
-    fig, ax = plt.subplots(figsize=(9, 0.32 * len(rows) + 1.2))
+    widths = [(float(f["value"]) - f["range"][0]) / (f["range"][1] - f["range"][0]) for _, f in rows
+              if f["value"] is not None and np.isfinite(float(f["value"]))]
+    left = max(min([-0.5, *[w - 0.3 for w in widths]]), -8.0)
+    right = min(max([1.5, *[w + 0.3 for w in widths]]), 9.0)
+    fig, ax = plt.subplots(figsize=(10, 0.32 * len(rows) + 1.4))
     for k, (_, f) in enumerate(rows):
         lo, hi = f["range"]
         value = np.nan if f["value"] is None else float(f["value"])       # null in result.json: no data
         x = (value - lo) / (hi - lo) if np.isfinite(value) else np.nan
-        ax.barh(k, 1.0, left=0.0, color="0.85", height=0.6)
-        ax.plot(np.clip(x, -1.5, 2.5), k, "o", color="crimson" if f["outside"] else "seagreen")
-        ax.text(2.6, k, f"{value:.3g} {f['unit']}  [{lo:g}, {hi:g}]", va="center", fontsize=7)
+        judged = f["outside"] is not None
+        colour = "0.6" if not judged else "crimson" if f["outside"] else "seagreen"
+        ax.barh(k, 1.0, left=0.0, color="0.88", height=0.6)
+        shown = float(np.clip(x, left, right)) if np.isfinite(x) else np.nan
+        ax.plot(shown, k, "<" if x < left else ">" if x > right else "o", color=colour)
+        text = f"{value:.3g} {f['unit']}  [{lo:g}, {hi:g}]"
+        if judged and f["outside"] and np.isfinite(x):
+            text += f"  {x - 1.0 if x > 1.0 else x:+.2f} range widths out"
+        if not judged:
+            text += "  not judged: " + str(f.get("note", "no verdict for this task"))
+        ax.text(right + 0.1 * (right - left), k, text, va="center", fontsize=7, color="0.35" if not judged else "k")
     ax.set_yticks(range(len(rows)), [name for name, _ in rows], fontsize=7)
-    ax.set_xlim(-1.6, 4.2)
-    ax.set_xticks([0, 1], ["range low", "range high"])
+    ax.set_xlim(left, right + 1.6 * (right - left))
+    ax.set_xticks(sorted({left, 0.0, 1.0, right}), [f"{left:.1f}", "low", "high", f"{right:.1f}"], fontsize=7)
+    ax.set_xlabel("position in the normative range, in range widths (0: its low end, 1: its high end)", fontsize=8)
+    ax.axvline(0.0, color="0.7", lw=0.5)
+    ax.axvline(1.0, color="0.7", lw=0.5)
     ax.invert_yaxis()
-    ax.set_title(f"{motion.scenario.name}: realism figures against their normative ranges (red: outside)")
+    judged_n = sum(f["outside"] is not None for _, f in rows)
+    out = sum(bool(f["outside"]) for _, f in rows)
+    ax.set_title(f"{motion.scenario.name}: {out} of {judged_n} judged figures outside their ranges "
+                 f"(red: outside, green: inside, grey: not judged for this task)", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
 

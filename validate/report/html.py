@@ -135,7 +135,10 @@ def _realism_section(figures: dict | None) -> str:
     for name, f in figures.items():
         band = "" if f.get("range") is None else f"[{_num(f['range'][0])}, {_num(f['range'][1])}]"
         outside = f.get("outside")
-        verdict = _td("", "info") if outside is None else (_td("outside", "fail") if outside else _td("inside", "pass"))
+        if outside is None:
+            verdict = _td(escape(f"not judged: {f['note']}") if f.get("note") else "", "info")
+        else:
+            verdict = _td("outside", "fail") if outside else _td("inside", "pass")
         rows.append([_td(escape(name)), _td(escape(_num(f.get("value"))), "num"), _td(escape(str(f.get("unit", "")))),
                      _td(escape(band)), verdict, _td(escape(str(f.get("source", ""))))])
     return ("<h2>Realism against normative bands</h2>"
