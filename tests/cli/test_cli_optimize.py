@@ -115,6 +115,14 @@ def test_check_gradients_reports_every_term(tmp_path, capsys):
     assert code in (0, 3)
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT's default action, as a terminal's Ctrl-C finds it (a shell starts background jobs with
+    SIGINT ignored, and a child inherits that)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_keeps_the_best_point_and_exits_130(tmp_path):
     import signal
     import time
@@ -127,7 +135,8 @@ def test_sigint_keeps_the_best_point_and_exits_130(tmp_path):
         "stepping": {"pattern": pattern, "total_time": 6.0},
         "boundary": [{"point": "l_toe", "at": "start", "x": 0.0}, {"point": "l_toe", "at": "end", "x": 5.0}]}))
     proc = subprocess.Popen([sys.executable, "-m", "pipeline.app.cli", "optimize", str(long), "-o", str(out),
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
     time.sleep(4.0)                 # well inside the solve of this 21-stage problem (template ~1 s)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
@@ -157,6 +166,7 @@ def test_a_sigint_between_solves_ends_the_prediction_with_its_best_point(when, m
                                "samples_per_stage": 4, "formulation": {"spans_per_stage": 2}}, "inline")
     seen = {}
     solve = R.solve
+    before = signal.getsignal(signal.SIGINT)      # the test process's own (ignored when started in the background)
 
     def solve_then_sigint(problem, x, **kw):
         seen.setdefault("start", np.clip(x, *problem.bounds()))            # the first solve's start
@@ -182,7 +192,7 @@ def test_a_sigint_between_solves_ends_the_prediction_with_its_best_point(when, m
     else:
         assert seen["first"].status.value != "interrupted"      # the kinematic phase ran to its end
         assert np.allclose(pred.result.x, seen["first"].x)       # its point is the best one kept
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored
+    assert signal.getsignal(signal.SIGINT) is before                          # restored
 
 
 def test_same_scenario_gives_byte_identical_files(tmp_path, walk_run):

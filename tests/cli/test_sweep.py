@@ -341,7 +341,8 @@ def test_ctrl_c_stops_cleanly_keeps_the_finished_points_and_the_same_command_res
     cmd = [sys.executable, "-m", "pipeline.app.cli", "sweep", str(path), "-o", str(out), *where, "--no-report",
            "--no-validate"]
     # its own process group, signalled as a whole: what Ctrl-C at a terminal does (the workers get it too)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))   # as at a terminal
     first = out / load_sweep(path).points[0].directory / "point.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
