@@ -297,6 +297,25 @@ def test_report_html_embeds_every_figure_and_lists_every_check(push_run):
     assert {row[0] for row in page.rows["realism"]} == set(realism)
 
 
+def test_report_html_reads_top_down_a_verdict_then_the_key_figures_then_the_tables(push_run):
+    """The first line says the verdict (converged and at which of IPOPT's levels, validated, realism, strength);
+    the chronophotograph, the ZMP and the joint moments come before any table, each with a caption that says
+    what to look at; a key-value table has no empty header row."""
+    from pipeline.app.cli import main
+
+    assert main(["report", str(push_run)]) == 0
+    text = (push_run / "report.html").read_text(encoding="utf-8")
+    verdict = text[text.index('<p class="verdict">'):text.index("</p>", text.index('<p class="verdict">'))]
+    assert "converged" in verdict and ("acceptable level" in verdict or "to its tolerance" in verdict)
+    assert "validated in MuJoCo" in verdict and "judged realism figures outside" in verdict
+    key, tables = text.index("<h2>Key figures</h2>"), text.index("<h2>Scenario</h2>")
+    assert text.index('<p class="verdict">') < key < tables
+    order = [text.index(f'alt="{name}"') for name in ("frames.png", "zmp.png", "torques.png", "joints.png")]
+    assert order == sorted(order) and order[2] < text.index("<h2>More figures</h2>") < order[3]
+    assert "the validation&#x27;s CoP checks measure" in text                 # escaped as HTML
+    assert "<thead><tr><th></th><th></th></tr></thead>" not in text
+
+
 def test_report_html_without_validation_says_so(tmp_path):
     from pipeline.app.cli import main
 

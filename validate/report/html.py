@@ -1,6 +1,9 @@
-"""``report.html``: one self-contained page summarizing a run directory.
+"""``report.html``: one self-contained page summarizing a run directory, read top-down.
 
-The scenario, the solve (status, iterations, time, cost terms, for a solve
+First a verdict line (converged, and at which of IPOPT's levels; validated; the judged realism figures outside
+their ranges; the peak torque against strength), then the key figures with captions that say what to look
+at (the chronophotograph, the ZMP with the replayed CoP, the joint moments), the other figures, and the
+tables after them: the scenario, the solve (status, iterations, time, cost terms, for a solve
 that did not converge its likely causes and the limits it pressed against,
 constraint violations against their tolerances, stage durations, step
 lengths, peak torques, carried objects), the MuJoCo checks as a table (value, threshold,
@@ -23,7 +26,8 @@ from pipeline.scenario.record import from_dict as scenario_from_dict
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1200px; color: #222; }
-h1 { font-size: 1.5em; } h2 { font-size: 1.15em; border-bottom: 1px solid #ccc; margin-top: 1.6em; }
+h1 { font-size: 1.5em; } p.verdict { font-size: 1.05em; } figcaption { color: #444; font-size: 0.9em; }
+h2 { font-size: 1.15em; border-bottom: 1px solid #ccc; margin-top: 1.6em; }
 table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
@@ -44,11 +48,66 @@ def _num(value, digits: int = 4) -> str:
     return str(value)
 
 
+#: What each figure shows and what to look at in it; in the page's order, the first three the key ones.
+CAPTIONS = {
+    "frames.png": "The motion: a figure at every stage boundary and mid single support, stance points marked. "
+                  "Look for a posture no person would take: a lunge, a fold at the hips, a locked joint.",
+    "zmp.png": "The zero moment point (black) inside its base of support (green) at every instant, and the "
+               "centre of pressure of the MuJoCo replay (red) following it: a gap between them is what the "
+               "validation's CoP checks measure.",
+    "torques.png": "Internal joint moments per kg of body mass, extensors and plantarflexors positive, each "
+                   "joint's strength dashed: a moment near its dashed line is a joint near its limit.",
+    "joints.png": "Joint angles in degrees, flexion and dorsiflexion positive, over % of the gait cycle for a "
+                  "steady task (else time): compare their shapes with a gait lab's.",
+    "realism.png": "Every realism figure against its normative range, in range widths (grey: not judged for "
+                   "this task).",
+}
+
+
+KEY_FIGURES = ("frames.png", "zmp.png", "torques.png")
+
+
+def _level(result: dict) -> str:
+    """How far a converged solve went: IPOPT's tolerance met, or its acceptable level."""
+    if not result.get("converged"):
+        return ""
+    message = str(result.get("message") or "")
+    return "at IPOPT's acceptable level" if "acceptable" in message else "to its tolerance"
+
+
+def _verdict_line(result: dict, validation: dict | None) -> str:
+    """The page's first line: the solve, the validation, the realism, the strength (as ``optimize`` says them)."""
+    parts = []
+    if result.get("converged"):
+        parts.append(f'<span class="pass">converged</span> {escape(_level(result))} in '
+                     f"{escape(str(result.get('iterations')))} iterations")
+    else:
+        parts.append(f'<span class="fail">{escape(str(result.get("status")))}</span>')
+    if validation is not None:
+        parts.append('validated in MuJoCo: ' + ('<span class="pass">passed</span>' if validation.get("passed")
+                                                  else '<span class="fail">FAILED</span>'))
+    figures = result.get("realism") or {}
+    judged = [f for f in figures.values() if isinstance(f, dict) and f.get("outside") is not None]
+    if judged:
+        out = sum(bool(f["outside"]) for f in judged)
+        parts.append(f"{out} of {len(judged)} judged realism figures outside their ranges")
+    fractions = {name.removeprefix("peak_torque_"): f.get("strength_fraction") for name, f in figures.items()
+                 if name.startswith("peak_torque_") and isinstance(f, dict) and f.get("strength_fraction")}
+    if fractions:
+        joint = max(fractions, key=fractions.get)
+        share = fractions[joint]
+        text = f"strongest effort: {joint} at {share:.2f} of its strength"
+        parts.append(f'<span class="fail">{escape(text)}</span>' if share > 1.0 else escape(text))
+    return '<p class="verdict">' + " · ".join(parts) + "</p>"
+
+
 def _table(header: list[str], rows: list[list[str]], cls: str = "") -> str:
-    """Rows are HTML already (escape their text before)."""
+    """Rows are HTML already (escape their text before); a header of empty cells is left out (a key-value
+    table)."""
     head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    thead = f"<thead><tr>{head}</tr></thead>" if any(header) else ""
     body = "".join("<tr>" + "".join(row) + "</tr>" for row in rows)
-    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+    return f'<table class="{cls}">{thead}<tbody>{body}</tbody></table>'
 
 
 def _td(text: str, cls: str = "") -> str:
@@ -78,7 +137,7 @@ def _scenario_section(result: dict) -> str:
 
 
 def _solve_section(result: dict) -> str:
-    rows = [["status", result.get("status")], ["message", result.get("message")],
+    rows = [["status", f"{result.get('status')} {_level(result)}".strip()], ["message", result.get("message")],
             ["strategy", (result.get("strategy") or {}).get("name")],
             ["iterations", result.get("iterations")], ["evaluations", result.get("evaluations")],
             ["wall time", f"{_num(result.get('wall_time_s'), 3)} s"], ["cost", _num(result.get("cost"), 6)]]
@@ -105,14 +164,17 @@ def _solve_section(result: dict) -> str:
     out += _table(["step"] + [str(i + 1) for i in range(len(steps))],
                   [[_td("length m")] + [_td(escape(_num(v, 3)), "num") for v in steps]])
     peaks = result.get("peak_torque_Nm") or {}
-    out += "<h3>Peak joint torques</h3>" + _table(list(peaks), [[_td(escape(_num(v, 4)), "num")
-                                                                  for v in peaks.values()]])
+    mass = (result.get("scenario") or {}).get("mass")
+    per_kg = [_td(escape(_num(v / mass, 3)), "num") for v in peaks.values()] if mass else []
+    out += "<h3>Peak joint torques (largest |torque| over the motion)</h3>" + _table(
+        ["", *peaks], [[_td("N m"), *[_td(escape(_num(v, 4)), "num") for v in peaks.values()]],
+                       *([[_td("N m/kg"), *per_kg]] if per_kg else [])])
     objects = result.get("objects") or []
     if objects:
         keys = ["name", "mass_kg", "points", "weight_N", "inertial_force_peak_N", "inertial_force_rms_N",
                 "zmp_shift_peak_m", "zmp_shift_rms_m"]
-        out += "<h3>Carried objects</h3>" + _table(keys, [[_td(escape(" + ".join(o[k]) if k == "points" else
-                                                                 _num(o.get(k)))) for k in keys] for o in objects])
+        cells = [[_td(escape(" + ".join(o[k]) if k == "points" else _num(o.get(k)))) for k in keys] for o in objects]
+        out += "<h3>Carried objects (units in the column names)</h3>" + _table(keys, cells)
     return out
 
 
@@ -145,12 +207,15 @@ def _realism_section(figures: dict | None) -> str:
             + _table(["figure", "value", "unit", "band", "", "source"], rows, "realism"))
 
 
-def _figures_section(images: list[Path]) -> str:
-    out = ["<h2>Figures</h2>"]
+def _figures_section(images: list[Path], title: str = "Figures") -> str:
+    if not images:
+        return ""
+    out = [f"<h2>{escape(title)}</h2>"]
     for path in images:
         data = base64.b64encode(path.read_bytes()).decode("ascii")
+        caption = CAPTIONS.get(path.name, "")
         out.append(f'<figure><img alt="{escape(path.name)}" src="data:image/png;base64,{data}">'
-                   f"<figcaption>{escape(path.name)}</figcaption></figure>")
+                   f"<figcaption>{escape(caption)} ({escape(path.name)})</figcaption></figure>")
     return "".join(out)
 
 
@@ -162,8 +227,12 @@ def write_html(directory, result: dict, validation: dict | None, images: list[Pa
     status = escape(str(result.get("status")))
     page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
             f"<style>{STYLE}</style></head><body><h1>{escape(title)} ({status})</h1>"
+            + _verdict_line(result, validation)
+            + _figures_section(sorted((p for p in images if p.name in KEY_FIGURES),
+                                      key=lambda p: KEY_FIGURES.index(p.name)), "Key figures")
+            + _figures_section([p for p in images if p.name not in KEY_FIGURES], "More figures")
             + _scenario_section(result) + _solve_section(result) + _validation_section(validation)
-            + _realism_section(result.get("realism")) + _figures_section(images)
+            + _realism_section(result.get("realism"))
             + f"<p class=\"info\">gaitzmp {escape(str((result.get('versions') or {}).get('gaitzmp', '')))}</p>"
             + "</body></html>\n")
     path = d / "report.html"
