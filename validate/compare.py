@@ -18,7 +18,7 @@ from pipeline.model.zmp import ZMPModel
 from pipeline.scenario.reader import VALIDATION_THRESHOLDS
 from validate.inverse import inverse_zmp
 from validate.plan import Plan
-from validate.replay import ReplayRecord, foot_keys, replay, replay_times
+from validate.replay import ReplayRecord, replay, replay_times
 
 #: check -> default threshold (a number: value <= threshold passes; a bool: the value must equal it).
 DEFAULT_THRESHOLDS = dict(VALIDATION_THRESHOLDS)
@@ -189,7 +189,7 @@ def replay_metrics(plan: Plan, rec: ReplayRecord, filtered: dict | None = None) 
     for j, st in enumerate(plan.stages):
         in_stage = rec.stage == j
         for key in st.contact:
-            x = rec.points[in_stage, foot_keys(body).index(key), 0]
+            x = rec.points[in_stage, body.foot_keys.index(key), 0]
             if len(x):
                 slip = max(slip, float(x.max() - x.min()))
     return {"cop_zmp_rms_m": rms(loaded), "cop_zmp_rms_single_support_m": rms(loaded & single),

@@ -56,7 +56,7 @@ class ReplayRecord:
     [m]; ``grf_ref`` (n, 2) planned ground reaction [N]; ``stage`` (n,);
     ``fell`` (n,) a non-foot geom touches the floor; ``friction`` (n,) the
     largest |F_t / F_n| of a contact carrying more than 1 % of body weight;
-    ``points`` (n, k, 2) foot point sites (``foot_keys``: LH, LT, RH, RT, and LB, RB with toes) [m].
+    ``points`` (n, k, 2) foot point sites, in ``Body.foot_keys`` order (LH, LT, RH, RT, and LB, RB with toes) [m].
     ``diverged_at_s``: when the replay was stopped because the motion could
     not be followed (a coordinate off its plan by more than
     ``DIVERGENCE_LIMIT``, or MuJoCo's accelerations blowing up); the records
@@ -77,12 +77,6 @@ class ReplayRecord:
     points: np.ndarray
     wall_time_s: float = 0.0
     diverged_at_s: float | None = None
-
-
-def foot_keys(body) -> tuple[str, ...]:
-    """The body's foot points in ``ReplayRecord.points`` order: ``LH``, ``LT``, ``RH``, ``RT`` (and ``LB``, ``RB``
-    on a body with toes)."""
-    return tuple(body.foot_points)
 
 
 #: Natural frequency of the tracking feedback [rad/s] (critically damped).
@@ -123,7 +117,7 @@ def replay(plan: Plan, omega: float = FEEDBACK_OMEGA, gain: float = 1.0) -> Repl
     ix, iy = (body.coordinate_index(c) for c in ("pelvis_x", "pelvis_y"))
     kp, kd = gain * omega ** 2, gain * 2.0 * omega          # ``gain``: a weaker (< 1) or stiffer controller
     floor = model.geom("floor").id
-    keys = foot_keys(body)
+    keys = body.foot_keys
     foot_geoms = {model.geom(f"{body.foot_points[k]}_contact").id for k in keys}
     site_of = {k: model.site(body.foot_points[k]).id for k in keys}
     sites = [site_of[k] for k in keys]

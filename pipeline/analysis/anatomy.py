@@ -57,13 +57,13 @@ def anatomical_angles(q: np.ndarray, coordinates, slope: float) -> dict[str, tup
     return out
 
 
-def anatomical_moments(tau: np.ndarray, joints, mass: float) -> dict[str, tuple[str, np.ndarray, float]]:
-    """Per actuated joint: a title with its sign, its internal moment (n,) [N m/kg] (``CONVENTIONS``: extensor and
-    plantarflexor moments positive), and the sign that turns a strength into the same convention (1 or -1).
-    ``tau`` (n, len(joints)): torques in the coordinates' positive sense [N m]; ``mass`` [kg]."""
+def anatomical_moments(tau: np.ndarray, joints, mass: float) -> dict[str, tuple[str, np.ndarray]]:
+    """Per actuated joint: a title with its sign and unit, and its internal moment (n,) [N m/kg] (``CONVENTIONS``:
+    extensor and plantarflexor moments positive).  ``tau`` (n, len(joints)): torques in the coordinates' positive
+    sense [N m]; ``mass`` [kg]."""
     out = {}
     for i, name in enumerate(joints):
         kind = joint_kind(name)
         sign, positive = (CONVENTIONS[kind][2], CONVENTIONS[kind][3]) if kind else (1.0, f"{name} +")
-        out[name] = (f"{name}: {positive} + [N m/kg]", sign * np.asarray(tau[:, i], float) / mass, sign)
+        out[name] = (f"{name}: {positive} + [N m/kg]", sign * np.asarray(tau[:, i], float) / mass)
     return out

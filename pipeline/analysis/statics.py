@@ -174,9 +174,7 @@ class _Posture:
         named = sorted(feet | {p for p, _, _ in self.grips})
         self.rows = np.array([self.kin.index[p] for p in named])
         self.slot = {p: i for i, p in enumerate(named)}
-        heel, toe = body.local_point(f"{STANCE}_heel"), body.local_point(f"{STANCE}_toe")
-        if body.toes:              # the toe tip is a point of the toes, ahead of the ball (the toes straight)
-            toe = body.local_point(f"{STANCE}_ball") + toe
+        heel, toe = body.local_point(f"{STANCE}_heel"), body.foot_local(f"{STANCE}_toe")    # the toes straight
         self.foot_length = float(toe[0] - heel[0])
         self.lo, self.hi = zmp_margin, self.foot_length - zmp_margin
         self.bounds = list(zip(np.where(np.isfinite(body.lower), body.lower, None),

@@ -53,20 +53,15 @@ class DenseGrid:
 
     @cached_property
     def feet(self):
-        """Positions and velocities of the foot points (``foot_keys`` order along the second axis)."""
+        """Positions and velocities of the foot points (``Body.foot_keys`` order along the second axis)."""
         pr = self.problem
         kin = pr.kin
         return kin.evaluate(self.q, self.qd, points=np.array([kin.index[pr.body.foot_points[k]]
-                                                              for k in self.foot_keys]))
-
-    @cached_property
-    def foot_keys(self) -> tuple[str, ...]:
-        """The body's foot points (``LH``, ``LT``, ``RH``, ``RT``, and ``LB``, ``RB`` on a body with toes)."""
-        return tuple(self.problem.body.foot_points)
+                                                              for k in pr.body.foot_keys]))
 
     def foot(self, key: str) -> int:
         """The column of a foot point (``LH``, ``LT``, ``RH``, ``RT``, ``LB``, ``RB``) in ``feet``."""
-        return self.foot_keys.index(key)
+        return self.problem.body.foot_keys.index(key)
 
     def support(self) -> tuple[np.ndarray, np.ndarray]:
         """The base of support's rear and front edge x at each instant [m]."""
@@ -78,7 +73,8 @@ class DenseGrid:
     def listed(self, field: str, values: np.ndarray) -> float | None:
         """The largest of ``values`` (instants, foot points) over the foot points the stage at each instant
         lists in ``field`` (a ``Stage`` field: ``contact``, ``no_slip``, ``free``); None when none does."""
-        per_stage = np.array([[p in getattr(st, field) for p in self.foot_keys] for st in self.problem.stages])
+        keys = self.problem.body.foot_keys
+        per_stage = np.array([[p in getattr(st, field) for p in keys] for st in self.problem.stages])
         mask = per_stage[self.stage]                                         # (instants, foot points)
         return float(values[mask].max()) if mask.any() else None
 

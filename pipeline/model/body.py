@@ -179,6 +179,21 @@ class Body:
             return np.zeros(2)
         return self.segment(self.point_owner[point]).points[point]
 
+    def foot_local(self, point: str) -> np.ndarray:
+        """Coordinates of a foot point in its (rear) foot's neutral frame [m]: ``local_point`` for a point of the
+        foot itself, and for a point of the toes (the toe tip of a body with toes) its place with the toes
+        straight, the toes' origin (the ball) added."""
+        seg = self.segment(self.point_owner[point])
+        if seg.joint in TOE_COORDINATES:
+            return self.local_point(seg.origin) + self.local_point(point)
+        return self.local_point(point)
+
+    @property
+    def foot_keys(self) -> tuple[str, ...]:
+        """The stepping pattern's foot points of this body, ``foot_points``' keys (``LH``, ``LT``, ``RH``,
+        ``RT``, and ``LB``, ``RB`` with toes): the order of every per-foot-point array."""
+        return tuple(self.foot_points)
+
     @property
     def masses(self) -> np.ndarray:
         """Segment point masses [kg], shape (n_segments,), in segment order."""

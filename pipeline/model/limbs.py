@@ -70,10 +70,9 @@ class Geometry:
     def of(cls, body: Body) -> Geometry:
         def length(point):
             return float(np.linalg.norm(body.local_point(point)))
-        ball = body.local_point("r_ball") if body.toes else None
-        toe = body.local_point("r_toe") + (ball if ball is not None else 0.0)
         return cls(length("r_knee"), length("r_ankle"), length("r_elbow"), length("r_hand"),
-                   body.local_point("r_heel"), toe, length("shoulder"), ball)
+                   body.local_point("r_heel"), body.foot_local("r_toe"), length("shoulder"),
+                   body.local_point("r_ball") if body.toes else None)
 
 
 def foot_motion(plan: tuple, t: np.ndarray, u: np.ndarray, geo: Geometry, landing: float, pushoff: float,

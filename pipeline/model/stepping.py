@@ -165,9 +165,7 @@ def _stages(pattern: tuple[str, ...]) -> tuple[Stage, ...]:
     for i, kind in enumerate(pattern):
         contact, trailing, leading = STAGES[kind]
         free = tuple(p for p in FOOT_POINTS if p not in contact)
-        no_slip = tuple(p for p in contact
-                        if not (p.endswith("T") and p[0] + "H" in contact))
-        out.append(Stage(i, kind, contact, free, trailing, leading, no_slip, "", i))
+        out.append(Stage(i, kind, contact, free, trailing, leading, _no_slip(contact), "", i))
     return tuple(out)
 
 
@@ -185,15 +183,15 @@ class Footstep:
     order: int
 
 
-def footsteps(pattern) -> tuple[Footstep, ...]:
-    """Foot placements implied by a pattern (stage types) or a stage list (``stages``: the stage indices are
-    its own), ordered along the direction of travel.
+def footsteps(stage_list) -> tuple[Footstep, ...]:
+    """Foot placements implied by a stage list (``stages``; the placements' stage indices are its own), ordered
+    along the direction of travel.
 
     Placements are ranked by the stage in which they begin; two placements
     already down in the first stage are ranked by the first stage's trailing
     and leading points (the trailing point's foot is behind).
     """
-    sts = tuple(pattern) if pattern and isinstance(pattern[0], Stage) else stages(pattern)
+    sts = tuple(stage_list)
     spans = []
     for foot in ("l", "r"):
         down = [any(FOOT_OF[p] == foot for p in st.contact) for st in sts]

@@ -41,6 +41,10 @@ class FootPlan:
     def _heel(self, order: int) -> float:
         return self.origin + self.step * order
 
+    def _ball(self, order: int) -> float:
+        """x of the ball of the placement ``order`` (a foot with toes) on the ground [m]."""
+        return self._heel(order) + self.geo.ball[0] - self.geo.heel[0]
+
     def foot(self, side: str, t: float) -> tuple[np.ndarray, float]:
         """Ankle position [m] and foot angle [rad] of foot ``side`` ('l' or 'r') at time ``t``."""
         key = (side, float(t), self.origin, self.step)
@@ -87,7 +91,7 @@ class FootPlan:
                 while last < here[0].last and self._forefoot(side, last + 1):
                     last += 1
                 rock = last < here[0].last
-                ball = np.array([heel_x + self.geo.ball[0] - self.geo.heel[0], 0.0])
+                ball = np.array([self._ball(here[0].order), 0.0])
                 plan = ("ball", ball, self.times[first], self.times[last + 1], ROLL_PUSHOFF_ANGLE, rock)
             else:
                 # the heel comes down again in the placement's next stage: raise it and lower it
@@ -104,7 +108,7 @@ class FootPlan:
             lift_angle = 0.0 if before and self._flat(side, before[-1].last) else pushoff
             land_angle = 0.0 if after and self._flat(side, after[0].first) else LANDING_FOOT_ANGLE
             if rolls:                   # off the ball, the toes flat
-                lift = (np.array([self._heel(order_before) + self.geo.ball[0] - self.geo.heel[0], 0.0])
+                lift = (np.array([self._ball(order_before), 0.0])
                         - rot(lift_angle) @ self.geo.ball)
             else:
                 lift = (np.array([self._heel(order_before) + self.foot_len, 0.0])

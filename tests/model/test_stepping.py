@@ -27,7 +27,7 @@ def test_no_slip_skips_only_the_redundant_toe_of_a_flat_foot():
 
 
 def test_footsteps_of_the_paper_pattern_alternate_along_the_path():
-    steps = footsteps(PAPER)
+    steps = footsteps(stages(PAPER))
     assert [(s.foot, s.first, s.last) for s in steps] == [
         ("r", 0, 0), ("l", 0, 2), ("r", 2, 4), ("l", 4, 6), ("r", 6, 8), ("l", 8, 8)]
     assert [s.order for s in steps] == list(range(6))
@@ -37,7 +37,7 @@ def test_footsteps_of_the_paper_pattern_alternate_along_the_path():
                                      ["RDS", "RSS", "LDS", "LSS", "RDS", "RSS", "LDS", "LSS", "RDS", "RSS",
                                       "LDS", "LSS", "RDS"]])
 def test_footsteps_of_other_patterns_alternate_feet(pattern):
-    steps = footsteps(pattern)
+    steps = footsteps(stages(pattern))
     feet = [s.foot for s in steps]
     assert all(a != b for a, b in zip(feet, feet[1:], strict=False))
     for s in steps:

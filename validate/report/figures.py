@@ -304,11 +304,9 @@ def write_report(motion, frames: str = "spread") -> list[Path]:
     trailing, leading = support_points(motion.stages, motion.stage_at(t), body.foot_points)
     tau = joint_torques(kin, ZMPModel.on_slope(kin, sc.slope, sc.loads), q, qd, qdd,
                         trailing, leading).actuated(body)
-    moments = anatomical_moments(tau, body.actuated, body.mass)
-    strength = dict(zip(body.actuated, body.strength(), strict=True)) if all(
-        j in body.strength_per_kg for j in body.actuated) else {}
-    guides = {j: (strength[j] / body.mass, -strength[j] / body.mass) for j in strength}
-    series_figure(motion, t, {j: (label, values) for j, (label, values, _) in moments.items()},
+    # a joint's strength holds in both directions (Body.strength_per_kg): a line on each side of zero
+    guides = {j: (s, -s) for j, s in body.strength_per_kg.items() if j in body.actuated}
+    series_figure(motion, t, anatomical_moments(tau, body.actuated, body.mass),
                   f"{sc.name}: internal joint moments by inverse dynamics, extensor and plantarflexor positive "
                   f"(dashed: the body's strength)", written[3], axis, xlabel, guides)
     if figures:
